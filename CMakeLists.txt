@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(proheart VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(PROHEART_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PROHEART_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+add_compile_options(-Wall -Wextra)
+if(PROHEART_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/Dependencies.cmake)
+include(cmake/ProheartModule.cmake)
+
+# The modules in the order data flows (../shared/DESIGN.md): each may use the ones before it.
+set(PROHEART_MODULES core image surface tetmesh anatomy fem ep mechanics analysis segmentation phantom io)
+foreach(m IN LISTS PROHEART_MODULES)
+  add_subdirectory(lib/${m})
+endforeach()
+
+add_subdirectory(tools)
+
+if(PROHEART_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

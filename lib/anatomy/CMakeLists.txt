@@ -1,0 +1,1 @@
+proheart_module(anatomy)

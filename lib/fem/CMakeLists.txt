@@ -1,0 +1,1 @@
+proheart_module(fem DEPS proheart_cholmod)

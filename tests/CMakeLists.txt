@@ -1,0 +1,20 @@
+# One GoogleTest executable per module: tests/<module>/*.cpp -> test_<module>, linked to that
+# module (and so to the modules above it). Tests that run a tool find it in PROHEART_TOOLS_DIR;
+# scripts/test.sh builds everything before ctest runs.
+include(GoogleTest)
+add_library(proheart_test_support INTERFACE)
+target_include_directories(proheart_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(proheart_test_support INTERFACE
+  PROHEART_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROHEART_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  PROHEART_TOOLS_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+
+foreach(m IN LISTS PROHEART_MODULES)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
+  if(test_sources)
+    add_executable(test_${m} ${test_sources})
+    target_link_libraries(test_${m} PRIVATE proheart_${m} proheart_test_support GTest::gtest_main)
+    gtest_discover_tests(test_${m} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS ${m})
+  endif()
+endforeach()

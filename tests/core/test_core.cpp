@@ -1,0 +1,66 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/types.h"
+#include "test_support.h"
+
+namespace proheart {
+
+TEST(AtomicFile, RenamedOnlyOnCommit) {
+  const auto dir = test::temp_dir();
+  const auto target = dir / "out.nii.gz";
+  {
+    AtomicFile f(target);
+    EXPECT_EQ(file_extension(f.temp_path()), ".nii.gz");
+    std::ofstream(f.temp_path()) << "partial";
+  }  // destroyed without commit: nothing left
+  EXPECT_FALSE(std::filesystem::exists(target));
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  {
+    AtomicFile f(target);
+    std::ofstream(f.temp_path()) << "complete";
+    f.commit();
+  }
+  std::ifstream in(target);
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "complete");
+}
+
+TEST(AtomicFile, RefusesToOverwriteAnInput) {
+  const auto dir = test::temp_dir();
+  std::ofstream(dir / "a.nii") << "x";
+  EXPECT_THROW(require_not_an_input(dir / "." / "a.nii", {dir / "a.nii"}), InputError);
+  EXPECT_NO_THROW(require_not_an_input(dir / "b.nii", {dir / "a.nii"}));
+}
+
+TEST(FileExtension, KeepsGz) {
+  EXPECT_EQ(file_extension("a/b.NII.GZ"), ".nii.gz");
+  EXPECT_EQ(file_extension("x.vtu"), ".vtu");
+  EXPECT_EQ(file_extension("noext"), "");
+}
+
+TEST(InputError, NamesFileAndField) {
+  try {
+    PROHEART_REQUIRE(1 == 2, "f.nii", "dim[1]", "must be positive, got " << -3);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "f.nii: dim[1]: must be positive, got -3");
+    EXPECT_EQ(e.field(), "dim[1]");
+  }
+}
+
+TEST(BBox3, ContainsWhatItWasGiven) {
+  Points P(3, 3);
+  P << 0, 0, 0, 1, 2, 3, -1, 5, 2;
+  const BBox3 b = bounding_box(P);
+  EXPECT_EQ(b.lo, Vec3(-1, 0, 0));
+  EXPECT_EQ(b.hi, Vec3(1, 5, 3));
+  EXPECT_TRUE(BBox3{}.empty());
+}
+
+}  // namespace proheart

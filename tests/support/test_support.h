@@ -1,0 +1,68 @@
+#pragma once
+// Helpers shared by the tests: a fresh temporary folder per test, the source tree, the tools,
+// and the independent Python readers (Debian's /usr/bin/python3 with nibabel, vtk, meshio, h5py).
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace proheart::test {
+
+inline std::filesystem::path source_dir() { return PROHEART_SOURCE_DIR; }
+inline std::filesystem::path tools_dir() { return PROHEART_TOOLS_DIR; }
+
+/// A new empty folder for the running test, under the build tree.
+inline std::filesystem::path temp_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::filesystem::path d = std::filesystem::path(PROHEART_BINARY_DIR) / "test-output" /
+                            (std::string(info->test_suite_name()) + "." + info->name());
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+struct CommandResult {
+  int status = -1;     ///< exit status
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs a shell command, capturing its output and exit status.
+inline CommandResult run(const std::string& command) {
+  CommandResult r;
+  const auto out = std::filesystem::path(PROHEART_BINARY_DIR) / "test-output" /
+                   ("cmd-" + std::to_string(::getpid()) + ".log");
+  std::filesystem::create_directories(out.parent_path());
+  const int raw = std::system((command + " > '" + out.string() + "' 2>&1").c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::ifstream f(out);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  r.output = ss.str();
+  std::filesystem::remove(out);
+  return r;
+}
+
+/// Runs a proheart tool from the build tree: run_tool("image-threshold", "in.nii out.nii ...").
+inline CommandResult run_tool(const std::string& tool, const std::string& args) {
+  return run("'" + (tools_dir() / tool).string() + "' " + args);
+}
+
+/// Runs python code with Debian's interpreter (which has the independent readers).
+inline CommandResult run_python(const std::string& code) {
+  const auto script = std::filesystem::path(PROHEART_BINARY_DIR) / "test-output" /
+                      ("py-" + std::to_string(::getpid()) + ".py");
+  std::filesystem::create_directories(script.parent_path());
+  { std::ofstream(script) << code; }
+  auto r = run("/usr/bin/python3 '" + script.string() + "'");
+  std::filesystem::remove(script);
+  return r;
+}
+
+}  // namespace proheart::test
