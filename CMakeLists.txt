@@ -23,7 +23,9 @@ include(cmake/Dependencies.cmake)
 include(cmake/ProheartModule.cmake)
 
 # The modules in the order data flows (../shared/DESIGN.md): each may use the ones before it.
-set(PROHEART_MODULES core image surface tetmesh anatomy fem ep mechanics analysis segmentation phantom io)
+# fem comes before anatomy (DESIGN.md lists it after): the rule-based fibres of lib/anatomy solve
+# Laplace problems with the P1 operators of lib/fem, and fem needs nothing from anatomy.
+set(PROHEART_MODULES core image surface tetmesh fem anatomy ep mechanics analysis segmentation phantom io)
 foreach(m IN LISTS PROHEART_MODULES)
   add_subdirectory(lib/${m})
 endforeach()
