@@ -64,3 +64,26 @@ TEST(BBox3, ContainsWhatItWasGiven) {
 }
 
 }  // namespace proheart
+
+#include <random>
+
+#include "core/point_grid.h"
+
+namespace proheart {
+
+TEST(PointGrid, NearestMatchesBruteForce) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 10);
+  Points P(500, 3);
+  for (Eigen::Index i = 0; i < P.rows(); ++i) P.row(i) << g(rng), g(rng), 0.2 * g(rng);
+  const PointGrid grid(P);
+  for (int q = 0; q < 300; ++q) {
+    const Vec3 x(3 * g(rng), 3 * g(rng), g(rng));  // also far outside the set
+    Eigen::Index best = 0;
+    (P.rowwise() - x.transpose()).rowwise().squaredNorm().minCoeff(&best);
+    const auto hit = grid.nearest(x);
+    EXPECT_NEAR(hit.distance, (P.row(best).transpose() - x).norm(), 1e-12);
+  }
+}
+
+}  // namespace proheart
