@@ -1,0 +1,103 @@
+#pragma once
+// Reading and writing images and 4D sequences: NIfTI-1/-2 (.nii, .nii.gz, through nifticlib),
+// MetaImage (.mhd + .raw, .mha), HDF5 (.h5) and DICOM series (a folder, through GDCM).
+//
+// World frame. Every image read or written here carries its index->world affine in the NIfTI
+// world frame, RAS+ in mm: +x towards the patient's Right, +y Anterior, +z Superior. MetaImage
+// (ITK) and DICOM store LPS+ coordinates (+x Left, +y Posterior, +z Superior); their readers and
+// writers convert by negating the x and y rows of the affine, so an image read from a .mha and
+// from the .nii that ITK would make of it has the same affine, and a mesh made from either
+// overlays both. (MetaImage's TransformMatrix lists the direction of index axis 0 first, then
+// axis 1, then axis 2: it is the direction matrix written column by column.)
+//
+// NIfTI affine: sform when sform_code > 0, else qform when qform_code > 0, else the pixdim
+// diagonal (ImageInfo::affine_source says which). The writers store the affine in both the sform
+// and the qform (codes 1, scanner), the qform being the nearest rotation-and-scale form when the
+// affine has shear. scl_slope/scl_inter are applied when the slope is nonzero and not (1, 0).
+//
+// Voxel conversion to the requested T rounds to the nearest value for integer T and throws
+// InputError (field "datatype") if a value does not fit T. Non-finite voxels (NaN, +-Inf) are set
+// to 0 with one warning that gives their count and the (i, j, k[, frame]) index of the first one.
+//
+// Refusals, all InputError naming the file and the header field: missing file, truncated data,
+// dims x voxel size beyond the file, zero or negative dims, dims whose byte count overflows or
+// exceeds kMaxImageBytes (checked from the header before anything is allocated), unknown or
+// unsupported datatype, more than one frame where a 3D image is required. Writers go through
+// core/atomic_file.h: a failed write leaves no file behind.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "image/image3.h"
+
+namespace proheart {
+
+/// Voxel types of Image3 that the readers and writers handle.
+enum class VoxelType { u8, i16, u16, i32, f32, f64 };
+
+/// Readers refuse an image whose voxel data (all frames, as stored) would exceed this (4 GiB).
+inline constexpr std::uint64_t kMaxImageBytes = std::uint64_t{4} << 30;
+
+/// What a file holds, read from its header only (no voxel data is read).
+struct ImageInfo {
+  ImageGeometry geometry;  ///< dims of one frame and the index->world affine (NIfTI RAS, mm)
+  int ndim = 3;            ///< dimensionality stored in the file (dim[0] for NIfTI)
+  int frames = 1;          ///< number of frames (product of dims 4..7); 1 for a 3D image
+  /// Type of the stored voxels. Types outside VoxelType are reported as the narrowest VoxelType
+  /// that holds all their values (int8 -> i16, uint32/int64/uint64 -> f64); scaled data
+  /// (scl_slope/scl_inter) is reported as f32 for 8/16-bit storage and f64 otherwise.
+  VoxelType stored_type = VoxelType::f32;
+  double frame_interval_ms = 0;  ///< time between frames (ms); 0 when unknown or 3D
+  std::string affine_source;     ///< "sform", "qform" or "pixdim" (NIfTI); "header" otherwise
+};
+
+/// Options for writing NIfTI files.
+struct NiftiWriteOptions {
+  /// Write NIfTI-2 even when NIfTI-1 would do (NIfTI-2 is always used when a dim exceeds 32767).
+  bool nifti2 = false;
+};
+
+/// The header of an image or sequence file (.nii, .nii.gz, .mhd, .mha, .h5).
+ImageInfo read_image_info(const std::filesystem::path& path);
+
+/// Reads a 3D image (.nii, .nii.gz, .mhd, .mha, .h5), converted to T (see the file comment).
+/// Throws InputError if the file holds more than one frame.
+template <class T>
+Image3<T> read_image(const std::filesystem::path& path);
+
+/// Reads a 4D sequence: a 4D NIfTI (frame interval from pixdim[4] and the time unit of
+/// xyzt_units, sec/msec/usec, converted to ms; frame f at toffset + f * interval), or an .h5
+/// sequence written by write_sequence. A 3D file gives a one-frame sequence at time 0.
+Sequence4 read_sequence(const std::filesystem::path& path);
+
+/// Writes a 3D image, the format chosen by the extension: .nii, .nii.gz (NIfTI-1 unless
+/// options.nifti2 or a dim needs NIfTI-2), .mhd (+ .raw beside it), .mha, .h5.
+/// The voxel type of the file is T's. Atomic: nothing is left behind on failure.
+template <class T>
+void write_image(const Image3<T>& image, const std::filesystem::path& path);
+/// write_image with NIfTI options (ignored for the other formats).
+template <class T>
+void write_image(const Image3<T>& image, const std::filesystem::path& path,
+                 const NiftiWriteOptions& options);
+
+/// Writes a 4D sequence: .nii/.nii.gz (float32, 4D; the frame times must be uniformly spaced,
+/// stored as toffset and pixdim[4] in ms) or .h5 (any increasing times_ms). All frames must share
+/// one grid. Atomic.
+void write_sequence(const Sequence4& seq, const std::filesystem::path& path);
+/// write_sequence with NIfTI options (ignored for .h5).
+void write_sequence(const Sequence4& seq, const std::filesystem::path& path,
+                    const NiftiWriteOptions& options);
+
+/// Reads a folder of single-frame DICOM images (GDCM) as a 4D sequence: images are grouped into
+/// slices by ImagePositionPatient projected on the slice normal (the cross product of the two
+/// ImageOrientationPatient directions) and ordered in time by TriggerTime (ms) within a slice;
+/// frame f holds the f-th time of every slice, its time being the mean TriggerTime of those
+/// images. The affine is built from ImageOrientationPatient, ImagePositionPatient of the first
+/// slice, PixelSpacing and the spacing between slice positions, converted to NIfTI RAS; index i
+/// runs along the columns, j along the rows, k along the slice normal. RescaleSlope/Intercept
+/// are applied. Throws InputError for an empty folder, mixed orientations or sizes, slices with
+/// different numbers of phases, or unevenly spaced slices.
+Sequence4 read_dicom_series(const std::filesystem::path& folder);
+
+}  // namespace proheart
