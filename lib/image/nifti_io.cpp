@@ -257,13 +257,19 @@ RawVolume read_nifti(const fs::path& path, bool with_data) {
   }
 
   if (with_data) {
-    PROHEART_REQUIRE(nifti_image_load(nim.get()) == 0 && nim->data != nullptr, file, "data",
-                     "truncated or unreadable voxel data (" << hc.data_bytes << " bytes expected)");
-    PROHEART_ASSERT(static_cast<std::uint64_t>(nim->nvox) * static_cast<std::uint64_t>(nim->nbyper) ==
-                        hc.data_bytes,
-                    "nifticlib's voxel count disagrees with the header check");
-    const auto* p = static_cast<const unsigned char*>(nim->data);
-    r.bytes.assign(p, p + hc.data_bytes);
+    // Read through nifticlib's znz layer rather than nifti_image_load, which silently replaces
+    // non-finite floats by 0: the caller warns about them with their position.
+    r.bytes.resize(hc.data_bytes);
+    znzFile fp = znzopen(file.c_str(), "rb", nifti_is_gzfile(file.c_str()));
+    PROHEART_REQUIRE(!znz_isnull(fp), file, "file", "cannot open for reading");
+    const bool positioned = znzseek(fp, static_cast<znz_off_t>(hc.vox_offset), SEEK_SET) >= 0;
+    const std::size_t got = positioned ? znzread(r.bytes.data(), 1, r.bytes.size(), fp) : 0;
+    znzclose(fp);
+    PROHEART_REQUIRE(got == r.bytes.size(), file, "data",
+                     "truncated voxel data: " << got << " of " << hc.data_bytes << " bytes");
+    if (nim->swapsize > 1 && nim->byteorder != nifti_short_order())
+      nifti_swap_Nbytes(static_cast<std::int64_t>(hc.data_bytes / static_cast<std::uint64_t>(nim->swapsize)),
+                        nim->swapsize, r.bytes.data());
   }
   return r;
 }

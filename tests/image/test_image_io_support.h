@@ -21,12 +21,14 @@
 
 namespace proheart::test {
 
-/// An oblique affine (rotation about a tilted axis, anisotropic spacing, offset) whose entries
-/// are float32-representable, so NIfTI-1 (float32 srow) stores it exactly.
+/// An oblique affine (a rational rotation, anisotropic spacing, offset) whose entries are
+/// float32-representable, so NIfTI-1 (float32 srow) stores it exactly. (No trigonometry: its
+/// last bits could differ between translation units, constant-folded or not.)
 inline Mat4 oblique_affine() {
-  const Eigen::AngleAxisd rot(0.37, Vec3(0.3, -0.5, 0.8).normalized());
+  Mat3 rot;
+  rot << 0.36, 0.48, -0.8, -0.8, 0.6, 0.0, 0.48, 0.64, 0.6;
   Mat4 a = Mat4::Identity();
-  a.block<3, 3>(0, 0) = rot.toRotationMatrix() * Vec3(0.75, 1.25, 2.5).asDiagonal();
+  a.block<3, 3>(0, 0) = rot * Vec3(0.75, 1.25, 2.5).asDiagonal();
   a.block<3, 1>(0, 3) = Vec3(-12.5, 30.25, 7.0);
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) a(r, c) = static_cast<double>(static_cast<float>(a(r, c)));
