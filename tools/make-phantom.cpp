@@ -1,0 +1,183 @@
+// make-phantom: renders the analytic moving biventricular phantom (lib/phantom) to images, with
+// its ground truth (truth.json) and exact surfaces beside them.
+//
+// Outputs in --out DIR:
+//   labels.nii.gz        label image (0 background, 1 myocardium, 2 LV blood, 3 RV blood):
+//                        3D with --static, else 4D (one volume per frame, int32 frames as float)
+//   image.nii.gz         intensity image (mri or spect), 3D or 4D; not written for --modality labels
+//   truth.json           per-frame times, LV/RV volumes, EF, ED/ES frames, rotations, geometry,
+//                        all phantom parameters, the effective options, and the surface files
+//   surfaces/frame_NNN_{lv_endo,rv_endo,epi,base,lv_cavity,rv_cavity}.obj
+//
+// Sample runs:
+//   make-phantom --out /tmp/ph --static --spacing 1.5 1.5 1.5
+//   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
+//   make-phantom --out /tmp/spect --modality spect --spacing 4.5 4.5 4.5 --frames 8
+//   make-phantom --out /tmp/p2 --params my_heart.json --static --time 370   (ES)
+//
+// Exit status 2 on bad input (unknown or impossible parameters, bad options).
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "image/image_io.h"
+#include "phantom/phantom.h"
+#include "phantom/phantom_render.h"
+#include "phantom/phantom_truth.h"
+#include "tool_main.h"
+
+namespace {
+std::int16_t round_to_int16(float v) {
+  return static_cast<std::int16_t>(std::clamp(std::lround(v), -32768L, 32767L));
+}
+proheart::Image3<std::int16_t> round_to_int16(const proheart::Image3<float>& img) {
+  proheart::Image3<std::int16_t> out = img.like<std::int16_t>();
+  for (std::size_t n = 0; n < img.size(); ++n) out[n] = round_to_int16(img[n]);
+  return out;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace proheart;
+  CLI::App app{"Render the analytic moving biventricular heart phantom with its ground truth"};
+  std::string out_dir, params_file, modality_name = "mri";
+  std::vector<double> spacing{1.5, 1.5, 1.5};
+  int frames = 10, supersampling = 2, seed = 1;
+  bool is_static = false, no_surfaces = false, int16 = false;
+  double snr = -1, time_ms = 0, margin = 10, psf = -1, bias = -1, surface_edge = 1.5;
+  app.add_option("-o,--out", out_dir, "Output folder (created if missing)")->required();
+  app.add_option("-p,--params", params_file, "Phantom parameter JSON (missing keys keep defaults)")
+      ->check(CLI::ExistingFile);
+  app.add_option("-m,--modality", modality_name, "Intensity modality: mri, spect or labels")
+      ->check(CLI::IsMember({"mri", "spect", "labels"}));
+  app.add_option("-s,--spacing", spacing, "Voxel spacing X Y Z (mm)")->expected(3);
+  app.add_option("-f,--frames", frames, "Number of frames over one cycle (4D)")->check(CLI::Range(1, 1000));
+  app.add_flag("--static", is_static, "One 3D frame at --time instead of a 4D sequence");
+  app.add_option("-t,--time", time_ms, "Time (ms) of the --static frame (0 = ED)");
+  app.add_option("--snr", snr, "Signal-to-noise ratio (reference intensity / noise sigma); 0 = no noise "
+                               "(default: 20 mri, 10 spect)");
+  app.add_option("--seed", seed, "Noise seed (deterministic)");
+  app.add_option("--supersampling", supersampling, "Sub-samples per voxel axis (partial volume)")
+      ->check(CLI::Range(1, 8));
+  app.add_option("--psf", psf, "Point-spread Gaussian sigma (mm) (default: 0.7 mri, 5 spect)");
+  app.add_option("--bias", bias, "Bias field amplitude (default: 0.1 mri, 0 spect)");
+  app.add_option("--margin", margin, "Margin (mm) around the ED heart");
+  app.add_option("--surface-edge", surface_edge, "Edge length (mm) of the truth surface meshes");
+  app.add_flag("--no-surfaces", no_surfaces, "Do not write the truth surfaces");
+  app.add_flag("--int16", int16, "Round intensities to integers: int16 voxels for --static, "
+                                 "integer-valued float32 for 4D (smaller files)");
+
+  return tool_main(app, argc, argv, [&] {
+    namespace fs = std::filesystem;
+    // 1. Parameters.
+    const PhantomParams params = params_file.empty() ? PhantomParams{} : read_phantom_params(params_file);
+    const Phantom ph(params, params_file);
+    PhantomRenderParams rp = default_render_params(parse_phantom_modality(modality_name));
+    if (snr >= 0) rp.snr = snr;
+    if (psf >= 0) rp.psf_sigma_mm = psf;
+    if (bias >= 0) rp.bias_amplitude = bias;
+    rp.seed = static_cast<std::uint64_t>(seed);
+    if (rp.modality != PhantomModality::labels) rp.supersampling = supersampling;
+    validate_render_params(rp);
+    PROHEART_REQUIRE(surface_edge > 0, "", "--surface-edge", "must be > 0 mm");
+    const Vec3 sp(spacing[0], spacing[1], spacing[2]);
+    const ImageGeometry geom = phantom_default_geometry(ph, sp, margin);
+    const std::vector<double> times = is_static ? std::vector<double>{time_ms} : phantom_cycle_times(ph, frames);
+    nlohmann::json options = {{"params", params_file},       {"modality", modality_name},
+                              {"spacing_mm", spacing},       {"frames", times.size()},
+                              {"static", is_static},         {"time_ms", time_ms},
+                              {"snr", rp.snr},               {"seed", seed},
+                              {"supersampling", rp.supersampling}, {"psf_sigma_mm", rp.psf_sigma_mm},
+                              {"bias_amplitude", rp.bias_amplitude}, {"margin_mm", margin},
+                              {"surface_edge_mm", surface_edge}, {"int16", int16}};
+    PROHEART_DEBUG("make-phantom options: " << options.dump());
+    const fs::path out(out_dir);
+    if (!params_file.empty()) {
+      require_not_an_input(out / "truth.json", {params_file});
+    }
+    fs::create_directories(out);
+
+    // 2. Images.
+    const fs::path labels_path = out / "labels.nii.gz", image_path = out / "image.nii.gz";
+    Stopwatch sw;
+    if (is_static) {
+      write_image(render_phantom_labels(ph, geom, time_ms), labels_path);
+      if (rp.modality != PhantomModality::labels) {
+        const Image3<float> img = render_phantom_image(ph, geom, time_ms, rp);
+        if (int16) write_image(round_to_int16(img), image_path);
+        else write_image(img, image_path);
+      }
+    } else {
+      Sequence4 lab;
+      lab.times_ms = times;
+      for (double t : times) {
+        const Labels3 l = render_phantom_labels(ph, geom, t);
+        Image3<float> f(geom, 0.0f);
+        for (std::size_t n = 0; n < l.size(); ++n) f[n] = static_cast<float>(l[n]);
+        lab.frames.push_back(std::move(f));
+      }
+      write_sequence(lab, labels_path);
+      if (rp.modality != PhantomModality::labels) {
+        Sequence4 seq = render_phantom_sequence(ph, geom, times, rp);
+        if (int16)
+          for (auto& f : seq.frames)
+            for (auto& v : f.voxels()) v = static_cast<float>(round_to_int16(v));
+        write_sequence(seq, image_path);
+      }
+    }
+    const double render_ms = sw.elapsed_ms();
+
+    // 3. Truth and surfaces.
+    nlohmann::json truth = phantom_truth_json(ph, times);
+    truth["options"] = options;
+    truth["images"] = {{"labels", "labels.nii.gz"},
+                       {"image", rp.modality == PhantomModality::labels ? "" : "image.nii.gz"},
+                       {"dims", {geom.dims.x(), geom.dims.y(), geom.dims.z()}},
+                       {"spacing_mm", spacing},
+                       {"render", {{"modality", modality_name},
+                                   {"intensities", {{"background", rp.background},
+                                                    {"lv_myocardium", rp.lv_myocardium},
+                                                    {"rv_myocardium", rp.rv_myocardium},
+                                                    {"lv_blood", rp.lv_blood},
+                                                    {"rv_blood", rp.rv_blood}}},
+                                   {"noise", rp.snr > 0 ? (rp.rician ? "rician" : "gaussian") : "none"}}}};
+    if (!no_surfaces) {
+      fs::create_directories(out / "surfaces");
+      PhantomMeshParams mp;
+      mp.edge_mm = surface_edge;
+      for (std::size_t k = 0; k < times.size(); ++k) {
+        char prefix[32];
+        std::snprintf(prefix, sizeof prefix, "frame_%03zu", k);
+        nlohmann::json files = write_phantom_surfaces(ph, times[k], out / "surfaces", prefix, mp);
+        for (auto& [name, f] : files.items()) f = "surfaces/" + f.get<std::string>();
+        truth["frames"][k]["surfaces"] = files;
+      }
+    }
+    {
+      AtomicFile f(out / "truth.json");
+      std::ofstream(f.temp_path()) << truth.dump(2) << '\n';
+      f.commit();
+    }
+    // 4. Summary.
+    const auto& s = truth["summary"];
+    std::cout << "make-phantom: " << (is_static ? "static" : std::to_string(times.size()) + " frames") << " "
+              << modality_name << " " << geom.dims.x() << "x" << geom.dims.y() << "x" << geom.dims.z() << " @ "
+              << spacing[0] << "x" << spacing[1] << "x" << spacing[2] << " mm; LV EDV "
+              << s["lv_edv_ml"].get<double>() << " mL ESV " << s["lv_esv_ml"].get<double>() << " mL EF "
+              << s["lv_ef"].get<double>() << "; RV EDV " << s["rv_edv_ml"].get<double>() << " mL EF "
+              << s["rv_ef"].get<double>() << "; wrote " << labels_path.string()
+              << (rp.modality == PhantomModality::labels ? "" : ", " + image_path.string()) << ", "
+              << (out / "truth.json").string() << (no_surfaces ? "" : ", surfaces/") << " (render "
+              << static_cast<int>(render_ms) << " ms)\n";
+    return 0;
+  });
+}
