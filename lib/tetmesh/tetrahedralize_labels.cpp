@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <set>
 #include <unordered_map>
 #include <vector>
@@ -79,9 +80,9 @@ TetMesh tetrahedralize_labels(const Labels3& labels, const std::vector<int>& kee
   }
   CGAL::get_default_random() = CGAL::Random(static_cast<unsigned>(criteria.seed));
   CGAL::Random rng(static_cast<unsigned>(criteria.seed));
-  const Domain domain(Domain::Function(label_at),
+  const Domain domain(std::function<int(const K::Point_3&)>(label_at),
                       K::Iso_cuboid_3(box.lo.x(), box.lo.y(), box.lo.z(), box.hi.x(), box.hi.y(), box.hi.z()),
-                      1e-6, Domain::Null(CGAL::Null_subdomain_index()), &rng);
+                      1e-6, CGAL::Null_subdomain_index(), &rng);
   const Criteria mesh_criteria(Facet_criteria(criteria.facet_angle_deg, facet_size, facet_distance),
                                Cell_criteria(criteria.cell_radius_edge_ratio, cell_size));
   C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, mesh_criteria, CGAL::parameters::no_perturb(),

@@ -1,0 +1,215 @@
+// mesh-from-image: the whole meshing path of the seed, from a 3D image to the heart model.
+//   1. read the image (NIfTI, MetaImage, HDF5)
+//   2. select the myocardium: an intensity range (--threshold LO HI) or labels (--labels L...)
+//   3. clean up: morphological closing (--closing-mm), keep the largest 6-connected component
+//   4. marching cubes (closed, manifold surface in world mm), optional Taubin smoothing
+//   5. decimation (CGAL edge collapse, Garland-Heckbert), Hausdorff distance reported
+//   6. tetrahedra (CGAL Mesh_3, polyhedral domain: the cavities are holes), or with
+//      --label-domain straight from the cleaned mask (labelled-image domain)
+//   7. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json
+// Each stage's time is printed (info), then a one-line summary on stdout.
+//
+// Sample runs:
+//   mesh-from-image sample_data/phantom_ed.nii.gz --labels 1 --out out/
+//   mesh-from-image image.nii.gz --threshold 100 400 --closing-mm 2 --decimate-faces 8000 \
+//       --cell-size 3.5 --facet-distance 0.4 --out out/ --name patient1
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "image/components.h"
+#include "image/image_io.h"
+#include "image/morphology.h"
+#include "image/threshold.h"
+#include "io/heart_model_io.h"
+#include "surface/decimate.h"
+#include "surface/marching_cubes.h"
+#include "surface/smoothing.h"
+#include "surface/surface_io.h"
+#include "tetmesh/quality.h"
+#include "tetmesh/tetrahedralize.h"
+#include "tetmesh/vtu_io.h"
+#include "tool_main.h"
+
+int main(int argc, char** argv) {
+  using namespace proheart;
+  namespace fs = std::filesystem;
+  CLI::App app{"Image -> myocardium mask -> surface -> decimated surface -> tetrahedra -> heart model"};
+  std::string in, out_dir, name = "heart";
+  std::vector<double> range;
+  std::vector<int> labels;
+  double closing_mm = 0;
+  bool keep_largest = true, label_domain = false;
+  int smooth = 0, decimate_faces = 8000;
+  TetCriteria c;
+  c.facet_size_mm = 4.0;
+  c.facet_distance_mm = 0.5;
+  c.cell_size_mm = 4.0;
+  app.add_option("IMAGE", in, "3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
+  app.add_option("--out", out_dir, "Output folder (created if absent)")->required();
+  app.add_option("--name", name, "Stem of the output files")->capture_default_str();
+  auto* o_thr = app.add_option("--threshold", range, "Intensity range LO HI of the myocardium")->expected(2);
+  auto* o_lab = app.add_option("--labels", labels, "Labels of the myocardium in a label image")->expected(1, -1);
+  o_thr->excludes(o_lab);
+  app.add_option("--closing-mm", closing_mm, "Morphological closing radius (mm, 0 = none)")->capture_default_str();
+  app.add_flag("--keep-largest,!--keep-all", keep_largest,
+               "Keep only the largest 6-connected component (default) or all components");
+  app.add_option("--smooth", smooth, "Taubin smoothing iterations of the surface (0 = none)")->capture_default_str();
+  app.add_option("--decimate-faces", decimate_faces, "Faces after decimation (0 = no decimation)")
+      ->capture_default_str();
+  app.add_option("--facet-angle", c.facet_angle_deg, "Min boundary triangle angle (degrees, (0, 30])")
+      ->capture_default_str();
+  app.add_option("--facet-size", c.facet_size_mm, "Max boundary Delaunay-ball radius (mm)")->capture_default_str();
+  app.add_option("--facet-distance", c.facet_distance_mm, "Max surface approximation error (mm)")
+      ->capture_default_str();
+  app.add_option("--radius-edge", c.cell_radius_edge_ratio, "Max tet radius-edge ratio (>= 2)")->capture_default_str();
+  app.add_option("--cell-size", c.cell_size_mm, "Max tet circumradius (mm)")->capture_default_str();
+  app.add_option("--seed", c.seed, "Random seed of the mesher")->capture_default_str();
+  app.add_flag("--label-domain", label_domain,
+               "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
+
+  return tool_main(app, argc, argv, [&] {
+    PROHEART_REQUIRE(o_thr->count() || o_lab->count(), "", "--threshold/--labels",
+                     "give the myocardium as an intensity range (--threshold LO HI) or labels (--labels L...)");
+    PROHEART_REQUIRE(closing_mm >= 0, "", "--closing-mm", "must be >= 0 mm, got " << closing_mm);
+    PROHEART_REQUIRE(smooth >= 0, "", "--smooth", "must be >= 0, got " << smooth);
+    PROHEART_REQUIRE(decimate_faces >= 0, "", "--decimate-faces", "must be >= 0, got " << decimate_faces);
+    for (auto [opt, v] : {std::pair{"--facet-size", c.facet_size_mm}, {"--facet-distance", c.facet_distance_mm},
+                          {"--cell-size", c.cell_size_mm}})
+      PROHEART_REQUIRE(v > 0, "", opt, "must be > 0 mm, got " << v);
+    check_criteria(c);
+    const fs::path dir(out_dir);
+    const fs::path h5 = dir / (name + ".h5"), vtu = dir / (name + ".vtu"),
+                   vtp = dir / (name + "_surface.vtp"), qjson = dir / (name + "_quality.json");
+    for (const auto& p : {h5, dir / (name + ".xdmf"), vtu, vtp, qjson}) require_not_an_input(p, {in});
+
+    nlohmann::json options = {{"image", in},
+                              {"closing_mm", closing_mm},
+                              {"keep_largest", keep_largest},
+                              {"smooth", smooth},
+                              {"decimate_faces", decimate_faces},
+                              {"facet_angle_deg", c.facet_angle_deg},
+                              {"facet_size_mm", c.facet_size_mm},
+                              {"facet_distance_mm", c.facet_distance_mm},
+                              {"cell_radius_edge_ratio", c.cell_radius_edge_ratio},
+                              {"cell_size_mm", c.cell_size_mm},
+                              {"perturb", c.perturb},
+                              {"exude", c.exude},
+                              {"seed", c.seed},
+                              {"domain", label_domain ? "labelled image" : "polyhedral (decimated surface)"}};
+    if (o_thr->count()) options["threshold"] = range;
+    if (o_lab->count()) options["labels"] = labels;
+    PROHEART_DEBUG("options: " << options.dump());
+
+    nlohmann::json times = nlohmann::json::object();
+    Stopwatch total, clock;
+    Progress progress("mesh-from-image", 6);
+    auto stage = [&](const char* key, std::size_t done) {
+      const double ms = clock.elapsed_ms();
+      times[key] = ms;
+      PROHEART_INFO("stage " << key << ": " << ms / 1000 << " s");
+      progress.update(done);
+      clock.reset();
+    };
+
+    // 1-2. image -> mask
+    Mask3 mask;
+    if (o_thr->count()) {
+      PROHEART_REQUIRE(range[0] <= range[1], "", "--threshold", "LO must be <= HI, got " << range[0] << " " << range[1]);
+      mask = threshold_range(read_image<float>(in), range[0], range[1]);
+    } else {
+      const Labels3 L = read_image<std::int32_t>(in);
+      const std::set<int> keep(labels.begin(), labels.end());
+      mask = L.like<std::uint8_t>(0);
+      for (std::size_t i = 0; i < L.size(); ++i) mask[i] = keep.count(L[i]) ? 1 : 0;
+    }
+    std::size_t voxels = count_nonzero(mask);
+    PROHEART_REQUIRE(voxels > 0, in, o_thr->count() ? "--threshold" : "--labels",
+                     "no voxel selected: the myocardium mask is empty");
+    stage("read_and_select", 1);
+
+    // 3. cleanup
+    if (closing_mm > 0) mask = closing(mask, closing_mm);
+    const Components comps = connected_components(mask, 6);
+    if (keep_largest && comps.count > 1) {
+      PROHEART_INFO("mask has " << comps.count << " 6-connected components: keeping the largest (--keep-all to keep all)");
+      mask = keep_largest_component(mask, 6);
+    }
+    voxels = count_nonzero(mask);
+    stage("cleanup", 2);
+
+    // 4-5. surface
+    TriMesh surface = marching_cubes(mask);
+    const auto mc_faces = surface.face_count();
+    if (smooth > 0) {
+      TaubinParams tp;
+      tp.iterations = smooth;
+      taubin_smooth(surface, tp);
+    }
+    stage("marching_cubes", 3);
+    double hausdorff = 0, mean_distance = 0;
+    if (decimate_faces > 0) {
+      DecimateParams dp;
+      dp.target_faces = decimate_faces;
+      DecimateResult d = decimate(surface, dp);
+      surface = std::move(d.mesh);
+      hausdorff = d.hausdorff_mm;
+      mean_distance = d.mean_distance_mm;
+    }
+    stage("decimation", 4);
+
+    // 6. tetrahedra
+    TetMesh mesh;
+    if (label_domain) {
+      Labels3 L = mask.like<std::int32_t>(0);
+      for (std::size_t i = 0; i < mask.size(); ++i) L[i] = mask[i] ? 1 : 0;
+      mesh = tetrahedralize_labels(L, {1}, c);
+    } else {
+      mesh = tetrahedralize_surface(surface, c);
+    }
+    stage("tetrahedra", 5);
+    const TetQuality q = tet_quality(mesh);
+    PROHEART_ASSERT(q.inverted == 0 && q.flat == 0, "meshing produced inverted or flat tets");
+
+    // 7. outputs
+    fs::create_directories(dir);
+    HeartModel model;
+    model.mesh = mesh;
+    model.surfaces["boundary"] = boundary_faces(mesh);
+    nlohmann::json quality = {{"quality", to_json(q)},
+                              {"surface", {{"marching_cubes_faces", mc_faces},
+                                           {"faces", surface.face_count()},
+                                           {"decimation_hausdorff_mm", hausdorff},
+                                           {"decimation_mean_distance_mm", mean_distance}}},
+                              {"points", mesh.point_count()},
+                              {"mask_voxels", voxels},
+                              {"mask_components", comps.count}};
+    model.metadata = {{"source_image", in}, {"tool", "mesh-from-image"}, {"parameters", options},
+                      {"meshing", quality}};
+    write_heart_model(model, h5);
+    write_vtu(vtu, mesh);
+    write_surface(surface, vtp);
+    stage("write", 6);
+    progress.finish();
+    quality["times_ms"] = times;
+    quality["options"] = options;
+    {
+      AtomicFile f(qjson);
+      std::ofstream(f.temp_path()) << quality.dump(2) << '\n';
+      f.commit();
+    }
+    std::cout << "mesh-from-image: " << voxels << " voxels -> " << mc_faces << " -> " << surface.face_count()
+              << " faces (Hausdorff " << hausdorff << " mm) -> " << q.tets << " tets, " << mesh.point_count()
+              << " points, min dihedral " << q.min_dihedral_deg << " deg, " << q.inverted << " inverted; "
+              << total.elapsed_ms() / 1000 << " s -> " << h5.string() << '\n';
+    return 0;
+  });
+}
