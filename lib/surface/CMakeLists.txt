@@ -1,1 +1,1 @@
-proheart_module(surface DEPS CGAL::CGAL)
+proheart_module(surface DEPS CGAL::CGAL ZLIB::ZLIB)

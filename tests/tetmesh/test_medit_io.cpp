@@ -1,0 +1,154 @@
+// medit .mesh: we read what meshio writes, meshio reads what we write, and bad files (indices out
+// of range, truncated sections, missing Tetrahedra, inverted tets) are InputErrors naming the
+// file and the section.
+
+#include "tetmesh/medit_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "core/error.h"
+#include "test_support.h"
+
+namespace proheart {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Two cubes side by side (12 points), each split into 6 positive tets; refs 1 and 2.
+TetMesh two_cubes(std::vector<int>* refs) {
+  TetMesh m;
+  m.points.resize(12, 3);
+  int n = 0;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i) m.points.row(n++) << 1.5 * i, 1.25 * j + 0.01 * i, 0.75 * k;
+  auto id = [](int i, int j, int k) { return i + 3 * (j + 2 * k); };
+  static const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  m.tets.resize(12, 4);
+  int t = 0;
+  for (int cube = 0; cube < 2; ++cube)
+    for (const auto& p : perms) {
+      int c[3] = {cube, 0, 0};
+      int v[4];
+      v[0] = id(c[0], c[1], c[2]);
+      for (int s = 0; s < 3; ++s) {
+        ++c[p[s]];
+        v[s + 1] = id(c[0], c[1], c[2]);
+      }
+      const Vec3 a = m.points.row(v[0]), b = m.points.row(v[1]), cc = m.points.row(v[2]), d = m.points.row(v[3]);
+      if ((b - a).cross(cc - a).dot(d - a) < 0) std::swap(v[2], v[3]);
+      m.tets.row(t++) << v[0], v[1], v[2], v[3];
+      refs->push_back(cube + 1);
+    }
+  return m;
+}
+
+template <class M>
+void write_txt(const fs::path& p, const M& m) {
+  std::FILE* f = std::fopen(p.c_str(), "w");
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) std::fprintf(f, "%.17g ", static_cast<double>(m(i, j)));
+    std::fprintf(f, "\n");
+  }
+  std::fclose(f);
+}
+
+template <class F>
+void expect_input_error(F&& f, const fs::path& file, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no InputError for " << file << " (" << needle << ")";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find(file.string()), std::string::npos) << w;
+    EXPECT_NE(w.find(needle), std::string::npos) << "want '" << needle << "' in: " << w;
+  }
+}
+
+TEST(MeditIo, ReadsWhatMeshioWritesAndMeshioReadsOurs) {
+  std::vector<int> refs;
+  const TetMesh mesh = two_cubes(&refs);
+  const fs::path d = test::temp_dir();
+  write_txt(d / "points.txt", mesh.points);
+  write_txt(d / "tets.txt", mesh.tets);
+  Triangles tris(2, 3);
+  tris << 0, 3, 1, 1, 3, 4;
+  write_medit(d / "ours.mesh", mesh, refs, tris, {7, 8});
+  const auto r = test::run_python(R"(
+import numpy as np, meshio
+d = ')" + d.string() + R"('
+P = np.loadtxt(d + '/points.txt'); T = np.loadtxt(d + '/tets.txt').astype(int)
+refs = np.array([1] * 6 + [2] * 6)
+m = meshio.Mesh(P, [('triangle', np.array([[0, 3, 1], [1, 3, 4]])), ('tetra', T)],
+                cell_data={'medit:ref': [np.array([7, 8]), refs]})
+meshio.write(d + '/meshio.mesh', m, file_format='medit')
+o = meshio.read(d + '/ours.mesh')
+assert np.array_equal(o.points, P), abs(o.points - P).max()
+assert np.array_equal(o.cells_dict['tetra'], T)
+assert np.array_equal(o.cells_dict['triangle'], [[0, 3, 1], [1, 3, 4]])
+assert np.array_equal(o.cell_data_dict['medit:ref']['tetra'], refs)
+assert np.array_equal(o.cell_data_dict['medit:ref']['triangle'], [7, 8])
+print('ok')
+)");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("ok"), std::string::npos) << r.output;
+  for (const char* name : {"meshio.mesh", "ours.mesh"}) {
+    SCOPED_TRACE(name);
+    std::vector<int> got_refs;
+    MeditExtras extras;
+    const TetMesh m = read_medit(d / name, &got_refs, &extras);
+    EXPECT_LE((m.points - mesh.points).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(m.tets, mesh.tets);
+    EXPECT_EQ(got_refs, refs);
+    EXPECT_EQ(extras.triangles, tris);
+    EXPECT_EQ(extras.triangle_refs, (std::vector<int>{7, 8}));
+    EXPECT_EQ(extras.vertex_refs.size(), 12u);
+  }
+}
+
+std::string header_and_vertices() {
+  return "MeshVersionFormatted 2\n# a comment\nDimension\n3\nVertices\n4\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n";
+}
+
+TEST(MeditIo, BadFilesAreInputErrors) {
+  const fs::path d = test::temp_dir();
+  auto file = [&](const std::string& name, const std::string& text) {
+    const fs::path p = d / name;
+    std::ofstream(p) << text;
+    return p;
+  };
+  // A good minimal file first (keyword and count on one line, Edges section skipped).
+  const fs::path good = file("good.mesh", header_and_vertices() + "Edges 1\n1 2 0\nTetrahedra 1\n1 2 3 4 5\nEnd\n");
+  std::vector<int> refs;
+  const TetMesh m = read_medit(good, &refs);
+  EXPECT_EQ(m.tets.rows(), 1);
+  EXPECT_EQ(refs, std::vector<int>{5});
+
+  const fs::path range = file("range.mesh", header_and_vertices() + "Tetrahedra\n1\n1 2 3 9 0\nEnd\n");
+  expect_input_error([&] { read_medit(range); }, range, "Tetrahedra: entry 1 refers to vertex 9, expected 1..4");
+  const fs::path zero = file("zero.mesh", header_and_vertices() + "Tetrahedra\n1\n0 1 2 3 0\nEnd\n");
+  expect_input_error([&] { read_medit(zero); }, zero, "refers to vertex 0");
+  const fs::path cut = file("cut.mesh", header_and_vertices() + "Tetrahedra\n2\n1 2 3 4 0\n1 2\n");
+  expect_input_error([&] { read_medit(cut); }, cut, "Tetrahedra: the file ends");
+  const fs::path cutv = file("cutv.mesh", "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 0\n1 0 0 0\n");
+  expect_input_error([&] { read_medit(cutv); }, cutv, "Vertices: the file ends");
+  const fs::path notets = file("notets.mesh", header_and_vertices() + "Triangles\n1\n1 2 3 0\nEnd\n");
+  expect_input_error([&] { read_medit(notets); }, notets, "Tetrahedra: missing");
+  const fs::path inv = file("inv.mesh", header_and_vertices() + "Tetrahedra\n1\n1 3 2 4 0\nEnd\n");
+  expect_input_error([&] { read_medit(inv); }, inv, "tet 0 is inverted");
+  const TetMesh fixed = read_medit(inv, nullptr, nullptr, {.reorient_inverted = true, .flat_relative_volume = 1e-12});
+  EXPECT_EQ(fixed.tets.row(0), Eigen::RowVector4i(0, 2, 3, 1));
+  const fs::path dim2 = file("dim2.mesh", "MeshVersionFormatted 2\nDimension 2\n");
+  expect_input_error([&] { read_medit(dim2); }, dim2, "Dimension: expected 3");
+  const fs::path word = file("word.mesh", header_and_vertices() + "Tetrahedra\n1\n1 2 x 4 0\n");
+  expect_input_error([&] { read_medit(word); }, word, "got 'x'");
+  const fs::path junk = file("junk.mesh", "solid stl\nfacet normal 0 0 1\n");
+  expect_input_error([&] { read_medit(junk); }, junk, "unknown medit keyword");
+  expect_input_error([&] { read_medit(d / "absent.mesh"); }, d / "absent.mesh", "cannot open");
+}
+
+}  // namespace
+}  // namespace proheart
