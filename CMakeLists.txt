@@ -31,6 +31,7 @@ foreach(m IN LISTS PROHEART_MODULES)
 endforeach()
 
 add_subdirectory(tools)
+add_subdirectory(scripts/bench)
 
 if(PROHEART_BUILD_TESTS)
   enable_testing()

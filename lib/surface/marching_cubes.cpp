@@ -23,6 +23,7 @@
 #include <climits>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -234,17 +235,48 @@ const CaseTable& case_table() {
   return table;
 }
 
-/// Appends vertices (3 doubles each, world mm) and keeps the affine at hand.
+/// Output rows written in place into the result matrix, grown geometrically with
+/// conservativeResize. Eigen reallocates through std::realloc, which for large blocks remaps pages
+/// instead of copying, so growing and the final shrink to size cost almost nothing.
+/// `room(k)` makes room for k more values and returns where to write them; `commit(k)` counts them.
+template <class Matrix>
+class GrowingRows {
+ public:
+  using T = typename Matrix::Scalar;
+  explicit GrowingRows(Matrix& m) : m_(m) { m_.resize(Eigen::Index{1} << 14, 3); }
+  T* room(std::size_t k) {
+    if (count_ + k > static_cast<std::size_t>(m_.size())) {
+      m_.conservativeResize(2 * m_.rows() + static_cast<Eigen::Index>(k / 3 + 1), 3);
+    }
+    return m_.data() + count_;
+  }
+  void commit(std::size_t k) { count_ += k; }
+  std::size_t size() const { return count_; }
+  void finish() { m_.conservativeResize(static_cast<Eigen::Index>(count_ / 3), 3); }
+
+ private:
+  Matrix& m_;
+  std::size_t count_ = 0;
+};
+
+/// Appends vertices (world mm) through the image affine.
 struct VertexSink {
-  std::vector<double>& out;
-  Mat3 A;
-  Vec3 o;
+  GrowingRows<Points>& out;
+  double A[3][3];
+  double o[3];
+  VertexSink(GrowingRows<Points>& buffer, const Mat4& affine) : out(buffer) {
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) A[r][c] = affine(r, c);
+      o[r] = affine(r, 3);
+    }
+  }
   std::int32_t add(double x, double y, double z) {
     const auto id = static_cast<std::int32_t>(out.size() / 3);
-    const Vec3 p = A * Vec3(x, y, z) + o;
-    out.push_back(p.x());
-    out.push_back(p.y());
-    out.push_back(p.z());
+    double* p = out.room(3);
+    p[0] = A[0][0] * x + A[0][1] * y + A[0][2] * z + o[0];
+    p[1] = A[1][0] * x + A[1][1] * y + A[1][2] * z + o[1];
+    p[2] = A[2][0] * x + A[2][1] * y + A[2][2] * z + o[2];
+    out.commit(3);
     return id;
   }
 };
@@ -274,10 +306,10 @@ TriMesh mc_kernel(const Image3<T>& img, Inside inside, Frac frac) {
   std::vector<std::int32_t> ye[2] = {std::vector<std::int32_t>(S, -1), std::vector<std::int32_t>(S, -1)};
   std::vector<std::int32_t> ze(S, -1);
 
-  std::vector<double> verts;
-  std::vector<std::int32_t> tris;
-  VertexSink sink{verts, img.affine().template block<3, 3>(0, 0), img.affine().template block<3, 1>(0, 3)};
-  const bool flip = sink.A.determinant() < 0;
+  GrowingRows<Points> verts(mesh.V);
+  GrowingRows<Triangles> tris(mesh.F);
+  VertexSink sink(verts, img.affine());
+  const bool flip = img.affine().template block<3, 3>(0, 0).determinant() < 0;
 
   auto value = [&](int i, int j, int k) -> T {
     return data[static_cast<std::size_t>(i) + sx * static_cast<std::size_t>(j) + sxy * static_cast<std::size_t>(k)];
@@ -395,30 +427,23 @@ TriMesh mc_kernel(const Image3<T>& img, Inside inside, Frac frac) {
         if (n == 0) continue;
         const std::int8_t* te = table.edges[c].data();
         const int cell = cellrow + I;
+        std::int32_t* out = tris.room(3 * kMaxTriangles);
         for (int t = 0; t < n; ++t) {
           const std::int32_t v0 = base[te[3 * t]][cell + delta[te[3 * t]]];
           const std::int32_t v1 = base[te[3 * t + 1]][cell + delta[te[3 * t + 1]]];
           const std::int32_t v2 = base[te[3 * t + 2]][cell + delta[te[3 * t + 2]]];
-          tris.push_back(v0);
-          if (flip) {
-            tris.push_back(v2);
-            tris.push_back(v1);
-          } else {
-            tris.push_back(v1);
-            tris.push_back(v2);
-          }
+          out[3 * t] = v0;
+          out[3 * t + 1] = flip ? v2 : v1;
+          out[3 * t + 2] = flip ? v1 : v2;
         }
+        tris.commit(3 * static_cast<std::size_t>(n));
       }
     }
     // The z-edge cache is rewritten for every crossing of the next slab before it is read, and
     // the x/y caches of slice K are read only at crossed edges, which were all set above.
   }
-  const Eigen::Index nv = static_cast<Eigen::Index>(verts.size() / 3);
-  const Eigen::Index nf = static_cast<Eigen::Index>(tris.size() / 3);
-  mesh.V.resize(nv, 3);
-  mesh.F.resize(nf, 3);
-  if (nv) std::memcpy(mesh.V.data(), verts.data(), verts.size() * sizeof(double));
-  if (nf) std::memcpy(mesh.F.data(), tris.data(), tris.size() * sizeof(std::int32_t));
+  verts.finish();
+  tris.finish();
   return mesh;
 }
 

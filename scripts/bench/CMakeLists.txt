@@ -1,0 +1,4 @@
+# Benchmark drivers: small executables that time one library kernel on an input file, run as
+# subprocesses by the scripts in this folder (scripts/bench/*.py), which run the peers too.
+add_executable(bench_marching_cubes_driver bench_marching_cubes_driver.cpp)
+target_link_libraries(bench_marching_cubes_driver PRIVATE proheart_surface)
