@@ -1,0 +1,58 @@
+#include "fem/sparse_solver.h"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCholesky>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace proheart {
+
+struct SparseSpdSolver::Impl {
+  std::unique_ptr<Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower>> cholmod;
+  std::unique_ptr<Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower>> ldlt;
+};
+
+SparseSpdSolver::SparseSpdSolver(const SparseMatrix& A, Backend backend, const std::string& what)
+    : impl_(std::make_unique<Impl>()), n_(A.rows()) {
+  PROHEART_ASSERT(A.rows() == A.cols(), "square matrix expected");
+  if (backend != Backend::simplicial_ldlt) {
+    auto c = std::make_unique<Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower>>();
+    c->setMode(Eigen::CholmodSupernodalLLt);  // LL^T: refuses indefinite matrices
+    c->compute(A);
+    if (c->info() == Eigen::Success) {
+      impl_->cholmod = std::move(c);
+      return;
+    }
+    if (backend == Backend::cholmod)
+      throw NumericalError("CHOLMOD could not factor " + what + " (not positive definite?)");
+    PROHEART_WARN("CHOLMOD could not factor " << what << "; trying SimplicialLDLT");
+  }
+  auto l = std::make_unique<Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower>>();
+  l->compute(A);
+  if (l->info() != Eigen::Success)
+    throw NumericalError("SimplicialLDLT could not factor " + what + " (not positive definite?)");
+  impl_->ldlt = std::move(l);
+}
+
+SparseSpdSolver::~SparseSpdSolver() = default;
+
+void SparseSpdSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+  PROHEART_ASSERT(b.size() == n_, "right-hand side of size " << b.size() << ", expected " << n_);
+  if (impl_->cholmod)
+    x = impl_->cholmod->solve(b);
+  else
+    x = impl_->ldlt->solve(b);
+}
+
+Eigen::VectorXd SparseSpdSolver::solve(const Eigen::VectorXd& b) const {
+  Eigen::VectorXd x;
+  solve(b, x);
+  return x;
+}
+
+std::string SparseSpdSolver::backend_name() const {
+  return impl_->cholmod ? "cholmod" : "simplicial_ldlt";
+}
+
+}  // namespace proheart
