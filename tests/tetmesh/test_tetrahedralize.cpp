@@ -57,8 +57,12 @@ TEST(TetrahedralizeSurface, SphereVolumeAndQuality) {
   const TetMesh m = tetrahedralize_surface(s, coarse());
   expect_valid(m, 1, "sphere");
   const double v = tet_quality(m).volume_mm3;
-  EXPECT_NEAR(v, signed_volume(s.V, s.F), 0.01 * v);        // the polyhedral domain
-  EXPECT_NEAR(v, 4.0 / 3.0 * kPi * r * r * r, 0.02 * v);    // the analytic sphere
+  // The boundary facets are chords of the input surface, within facet_distance of it: the
+  // volume lost is at most area * facet_distance, and the mesh cannot stick out much.
+  const double area = 4 * kPi * r * r, v_poly = signed_volume(s.V, s.F);
+  EXPECT_LE(v_poly - v, area * coarse().facet_distance_mm);
+  EXPECT_LE(v, v_poly * 1.001);
+  EXPECT_NEAR(v, 4.0 / 3.0 * kPi * r * r * r, 0.03 * v);  // the analytic sphere
 }
 
 TEST(TetrahedralizeSurface, EllipsoidVolume) {

@@ -61,7 +61,14 @@ TEST(TetrahedralizeLabels, KeepsOneLabelWithItsVolume) {
   EXPECT_NEAR(q.volume_mm3, 4.0 / 3.0 * kPi * 343, 0.08 * q.volume_mm3);
   // World frame: the centroid maps to the affine image of the grid centre.
   const Vec3 centre = (A.block<3, 3>(0, 0) * Vec3::Constant(15.5) + A.block<3, 1>(0, 3));
-  EXPECT_LT((m.points.colwise().mean().transpose() - centre).norm(), 0.5);
+  Vec3 g = Vec3::Zero();
+  for (Eigen::Index t = 0; t < m.tet_count(); ++t) {
+    const Vec3 p0 = m.points.row(m.tets(t, 0)), p1 = m.points.row(m.tets(t, 1)),
+               p2 = m.points.row(m.tets(t, 2)), p3 = m.points.row(m.tets(t, 3));
+    g += (p1 - p0).dot((p2 - p0).cross(p3 - p0)) / 6 * (p0 + p1 + p2 + p3) / 4;
+  }
+  g /= q.volume_mm3;
+  EXPECT_LT((g - centre).norm(), 0.3);  // volume centroid, within a third of a voxel
   const auto topo = test::check_closed_manifold(boundary_faces(m));
   EXPECT_TRUE(topo.closed_oriented_manifold);
   EXPECT_EQ(topo.euler, 2);

@@ -1,0 +1,186 @@
+// The meshing tools end to end: outputs read back by independent readers (meshio, h5py), bad
+// inputs give exit 2, a message naming the file/field, and no output file.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "analytic_surfaces.h"
+#include "image/image_io.h"
+#include "surface/surface_io.h"
+#include "test_support.h"
+
+namespace proheart {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_python;
+using test::run_tool;
+constexpr double kPi = std::numbers::pi;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Label image: a shell r in [6, 11] mm labelled 1 around a cavity labelled 2, 1 mm voxels.
+Labels3 shell_labels() {
+  const int n = 30;
+  Labels3 L(Vec3i(n, n, n), Vec3(1, 1, 1), 0);
+  const Vec3 c = Vec3::Constant((n - 1) / 2.0);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double d = (Vec3(i, j, k) - c).norm();
+        L(i, j, k) = d <= 6 ? 2 : (d <= 11 ? 1 : 0);
+      }
+  return L;
+}
+
+TEST(TetraFromSurface, SphereToVtuReadByMeshio) {
+  const auto dir = test::temp_dir();
+  write_surface(test::sphere(3, 10), dir / "sphere.ply");
+  const auto r = run_tool("tetra-from-surface", q(dir / "sphere.ply") + " " + q(dir / "sphere.vtu") +
+                                                    " --cell-size 2 --facet-size 2 --facet-distance 0.2 --quality " +
+                                                    q(dir / "quality.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("tets"), std::string::npos);
+  const auto py = run_python(R"(
+import meshio, numpy as np, json
+m = meshio.read(')" + (dir / "sphere.vtu").string() + R"(')
+t = m.cells_dict['tetra']; p = m.points[t]
+det = np.einsum('ij,ij->i', p[:,1]-p[:,0], np.cross(p[:,2]-p[:,0], p[:,3]-p[:,0]))
+q = json.load(open(')" + (dir / "quality.json").string() + R"('))
+print(len(t), det.min() > 0, det.sum() / 6, q['quality']['tets'], q['quality']['inverted'])
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream in(py.output);
+  long n, nq;
+  std::string positive;
+  double vol;
+  int inverted;
+  in >> n >> positive >> vol >> nq >> inverted;
+  EXPECT_GT(n, 100);
+  EXPECT_EQ(positive, "True");
+  EXPECT_NEAR(vol, 4.0 / 3.0 * kPi * 1000, 0.03 * vol);
+  EXPECT_EQ(nq, n);
+  EXPECT_EQ(inverted, 0);
+}
+
+TEST(TetraFromSurface, BadInputsExitTwoWithoutOutput) {
+  const auto dir = test::temp_dir();
+  TriMesh open = test::sphere(2, 10);
+  open.F.conservativeResize(open.F.rows() - 1, 3);
+  write_surface(open, dir / "open.ply");
+  auto r = run_tool("tetra-from-surface", q(dir / "open.ply") + " " + q(dir / "out.vtu"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("open.ply"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not closed"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out.vtu"));
+
+  write_surface(test::sphere(2, 10), dir / "good.ply");
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --facet-angle 35");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("facet_angle"), std::string::npos) << r.output;
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --cell-size 0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--cell-size"), std::string::npos) << r.output;
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --facet-size -1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "good.ply"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out.vtu"));
+}
+
+TEST(SurfaceFromMask, BallSurfaceClosedWithItsVolume) {
+  const auto dir = test::temp_dir();
+  Labels3 L = shell_labels();
+  Mask3 m = L.like<std::uint8_t>(0);
+  for (std::size_t i = 0; i < L.size(); ++i) m[i] = L[i] != 0;  // ball of radius 11
+  write_image(m, dir / "ball.nii.gz");
+  const auto r = run_tool("surface-from-mask", q(dir / "ball.nii.gz") + " " + q(dir / "ball.stl") +
+                                                   " --smooth 5 --decimate-faces 1000");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = run_python(R"(
+import meshio, numpy as np
+m = meshio.read(')" + (dir / "ball.stl").string() + R"(')
+V = m.points; F = m.cells_dict['triangle']
+# merge duplicated STL vertices, then count edges: closed <=> every edge in exactly two faces
+_, inv = np.unique(np.round(V, 4), axis=0, return_inverse=True); F = inv.ravel()[F]
+E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+_, cnt = np.unique(E, axis=0, return_counts=True)
+vol = np.einsum('ij,ij->i', V[m.cells_dict['triangle'][:,0]], np.cross(V[m.cells_dict['triangle'][:,1]], V[m.cells_dict['triangle'][:,2]])).sum() / 6
+print(len(F), int(np.all(cnt == 2)), vol)
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream in(py.output);
+  long faces;
+  int closed;
+  double vol;
+  in >> faces >> closed >> vol;
+  EXPECT_NEAR(faces, 1000, 100);
+  EXPECT_EQ(closed, 1);
+  EXPECT_NEAR(vol, 4.0 / 3.0 * kPi * 11 * 11 * 11, 0.05 * vol);
+}
+
+TEST(SurfaceFromMask, EmptyMaskExitsTwo) {
+  const auto dir = test::temp_dir();
+  write_image(Mask3(Vec3i(8, 8, 8), Vec3(1, 1, 1), 0), dir / "empty.nii.gz");
+  const auto r = run_tool("surface-from-mask", q(dir / "empty.nii.gz") + " " + q(dir / "s.ply"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("empty"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "s.ply"));
+}
+
+TEST(MeshFromImage, ShellLabelsToHeartModel) {
+  const auto dir = test::temp_dir();
+  write_image(shell_labels(), dir / "labels.nii.gz");
+  const auto r = run_tool("mesh-from-image", q(dir / "labels.nii.gz") + " --labels 1 --out " + q(dir / "out") +
+                                                 " --decimate-faces 3000 --cell-size 2 --facet-size 2 --facet-distance 0.3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("stage tetrahedra"), std::string::npos) << r.output;
+  for (const char* f : {"heart.h5", "heart.xdmf", "heart.vtu", "heart_surface.vtp", "heart_quality.json"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  const auto py = run_python(R"(
+import h5py, meshio, numpy as np, json
+f = h5py.File(')" + (dir / "out" / "heart.h5").string() + R"(', 'r')
+P = f['mesh/points'][...]; T = f['mesh/tets'][...]
+p = P[T]; det = np.einsum('ij,ij->i', p[:,1]-p[:,0], np.cross(p[:,2]-p[:,0], p[:,3]-p[:,0]))
+x = meshio.read(')" + (dir / "out" / "heart.xdmf").string() + R"(')
+q = json.load(open(')" + (dir / "out" / "heart_quality.json").string() + R"('))
+r = np.linalg.norm(P[T].mean(axis=1) - P.mean(axis=0), axis=1)
+print(len(T), int(det.min() > 0), det.sum() / 6, len(x.cells_dict['tetra']), q['quality']['min_dihedral_deg'], r.min())
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream in(py.output);
+  long n, nx;
+  int positive;
+  double vol, min_dihedral, rmin;
+  in >> n >> positive >> vol >> nx >> min_dihedral >> rmin;
+  EXPECT_GT(n, 500);
+  EXPECT_EQ(positive, 1);
+  EXPECT_EQ(nx, n);
+  EXPECT_GE(min_dihedral, 10.0);
+  // The voxelised shell between r = 6 and 11 (voxel centres): its cavity is a hole.
+  EXPECT_NEAR(vol, 4.0 / 3.0 * kPi * (11.0 * 11 * 11 - 6.0 * 6 * 6), 0.08 * vol);
+  EXPECT_GT(rmin, 5.0);
+}
+
+TEST(MeshFromImage, BadInputsExitTwoWithoutOutput) {
+  const auto dir = test::temp_dir();
+  write_image(shell_labels(), dir / "labels.nii.gz");
+  auto r = run_tool("mesh-from-image", q(dir / "labels.nii.gz") + " --labels 7 --out " + q(dir / "out"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("empty"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "heart.h5"));
+  r = run_tool("mesh-from-image", q(dir / "labels.nii.gz") + " --out " + q(dir / "out"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  r = run_tool("mesh-from-image", q(dir / "labels.nii.gz") + " --labels 1 --facet-angle 45 --out " + q(dir / "out"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("facet_angle"), std::string::npos) << r.output;
+  r = run_tool("mesh-from-image", q(dir / "missing.nii.gz") + " --labels 1 --out " + q(dir / "out"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "heart.h5"));
+}
+
+}  // namespace
+}  // namespace proheart
