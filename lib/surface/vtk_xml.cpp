@@ -679,8 +679,9 @@ class VtkWriter {
  public:
   explicit VtkWriter(VtkEncoding enc) : enc_(enc) {}
   void array(std::string& xml, const OutArray& a, const std::string& indent) {
-    xml += indent + "<DataArray type=\"" + a.type + "\" Name=\"" + xml_escape(a.name) + "\" NumberOfComponents=\"" +
-           std::to_string(a.ncomp) + "\" format=\"";
+    // NumberOfComponents only for vectors, as VTK writes it (meshio then reads scalars as 1-D).
+    xml += indent + "<DataArray type=\"" + a.type + "\" Name=\"" + xml_escape(a.name) + "\"" +
+           (a.ncomp > 1 ? " NumberOfComponents=\"" + std::to_string(a.ncomp) + "\"" : std::string()) + " format=\"";
     const std::uint64_t n = a.bytes.size();
     const std::string header = to_bytes(&n, 1);
     switch (enc_) {

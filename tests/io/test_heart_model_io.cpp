@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
 
 #include "core/error.h"
 #include "core/hdf5.h"
@@ -172,48 +173,52 @@ print('ok')
   EXPECT_NE(r.output.find("ok"), std::string::npos) << r.output;
 }
 
-// Writes `model`'s file, then edits it with h5py code `edit` (f is the open file).
-fs::path edited(const fs::path& d, const std::string& name, const std::string& edit) {
-  const fs::path p = d / (name + ".h5");
-  write_heart_model(sample_model(2, 3.0), p);
-  const auto r = test::run_python("import h5py, numpy as np\nf = h5py.File('" + p.string() + "', 'r+')\n" + edit +
-                                  "\nf.close()\n");
-  EXPECT_EQ(r.status, 0) << r.output;
-  return p;
-}
+struct BadCase {
+  std::string name, edit, needle;  // file stem, h5py code editing `f`, expected message part
+};
 
 TEST(HeartModelIo, BadFilesAreInputErrors) {
   const fs::path d = test::temp_dir();
-  auto p = edited(d, "notets", "del f['mesh/tets']");
-  expect_input_error([&] { read_heart_model(p); }, p, "/mesh/tets: missing dataset");
-  p = edited(d, "shape", "del f['mesh/points']\nf['mesh/points'] = np.zeros((27, 2))");
-  expect_input_error([&] { read_heart_model(p); }, p, "/mesh/points: expected a 2-D float64 dataset N×3, got 27×2");
-  p = edited(d, "range", "t = f['mesh/tets'][...]\nt[3, 1] = 27\nf['mesh/tets'][...] = t");
-  expect_input_error([&] { read_heart_model(p); }, p, "/mesh/tets: tet 3 refers to point 27");
-  p = edited(d, "inverted", "t = f['mesh/tets'][...]\nt[4, [0, 1]] = t[4, [1, 0]]\nf['mesh/tets'][...] = t");
-  expect_input_error([&] { read_heart_model(p); }, p, "/mesh/tets: tet 4 is inverted");
-  p = edited(d, "fibre", "a = f['cells/fibres'][...]\na[7] = [0.5, 0, 0]\nf['cells/fibres'][...] = a");
-  expect_input_error([&] { read_heart_model(p); }, p, "/cells/fibres: tet 7: expected a unit vector or zero, got length 0.5");
-  p = edited(d, "labels", "del f['cells/labels']\nf['cells/labels'] = np.zeros(5, dtype='i4')");
-  expect_input_error([&] { read_heart_model(p); }, p, "/cells/labels: expected 48 values, got 5");
-  p = edited(d, "floatlabels", "del f['cells/labels']\nf['cells/labels'] = np.zeros(48)");
-  expect_input_error([&] { read_heart_model(p); }, p, "/cells/labels: expected an integer dataset");
-  p = edited(d, "aha", "a = f['cells/aha'][...]\na[0] = 18\nf['cells/aha'][...] = a");
-  expect_input_error([&] { read_heart_model(p); }, p, "/cells/aha: tet 0: AHA segment 18");
-  p = edited(d, "surface", "f['surfaces/rv_endo'] = np.array([[0, 1, 99]], dtype='i4')");
-  expect_input_error([&] { read_heart_model(p); }, p, "/surfaces/rv_endo: triangle 0 refers to point 99");
-  p = edited(d, "nan", "a = f['mesh/points'][...]\na[2, 1] = np.nan\nf['mesh/points'][...] = a");
-  expect_input_error([&] { read_heart_model(p); }, p, "/mesh/points: point 2 is not finite");
-  p = edited(d, "format", "f.attrs['format'] = 'something-else'");
-  expect_input_error([&] { read_heart_model(p); }, p, "/@format: expected \"proheart-heart-model\"");
-  p = edited(d, "meta", "f.attrs['metadata'] = '{not json'");
-  expect_input_error([&] { read_heart_model(p); }, p, "/@metadata: invalid JSON");
+  const std::vector<BadCase> cases = {
+      {"notets", "del f['mesh/tets']", "/mesh/tets: missing dataset"},
+      {"shape", "del f['mesh/points']\nf['mesh/points'] = np.zeros((27, 2))",
+       "/mesh/points: expected a 2-D float64 dataset N×3, got 27×2"},
+      {"range", "t = f['mesh/tets'][...]\nt[3, 1] = 27\nf['mesh/tets'][...] = t", "/mesh/tets: tet 3 refers to point 27"},
+      {"inverted", "t = f['mesh/tets'][...]\nt[4, [0, 1]] = t[4, [1, 0]]\nf['mesh/tets'][...] = t",
+       "/mesh/tets: tet 4 is inverted"},
+      {"fibre", "a = f['cells/fibres'][...]\na[7] = [0.5, 0, 0]\nf['cells/fibres'][...] = a",
+       "/cells/fibres: tet 7: expected a unit vector or zero, got length 0.5"},
+      {"labels", "del f['cells/labels']\nf['cells/labels'] = np.zeros(5, dtype='i4')", "/cells/labels: expected 48 values, got 5"},
+      {"floatlabels", "del f['cells/labels']\nf['cells/labels'] = np.zeros(48)", "/cells/labels: expected an integer dataset"},
+      {"aha", "a = f['cells/aha'][...]\na[0] = 18\nf['cells/aha'][...] = a", "/cells/aha: tet 0: AHA segment 18"},
+      {"surface", "f['surfaces/rv_endo'] = np.array([[0, 1, 99]], dtype='i4')", "/surfaces/rv_endo: triangle 0 refers to point 99"},
+      {"nan", "a = f['mesh/points'][...]\na[2, 1] = np.nan\nf['mesh/points'][...] = a", "/mesh/points: point 2 is not finite"},
+      {"format", "f.attrs['format'] = 'something-else'", "/@format: expected \"proheart-heart-model\""},
+      {"noformat", "del f.attrs['format']", "/@format: missing"},
+      {"meta", "f.attrs['metadata'] = '{not json'", "/@metadata: invalid JSON"},
+  };
+  // Write every file, edit them all in one Python run (h5py), then read each.
+  std::string py = "import h5py, numpy as np\n";
+  for (const auto& c : cases) {
+    const fs::path p = d / (c.name + ".h5");
+    write_heart_model(sample_model(2, 3.0), p);
+    py += "f = h5py.File('" + p.string() + "', 'r+')\n" + c.edit + "\nf.close()\n";
+  }
+  const auto r = test::run_python(py);
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path p = d / (c.name + ".h5");
+    expect_input_error([&] { read_heart_model(p); }, p, c.needle);
+  }
   // A file cut short, and a file that is not HDF5 at all.
-  p = edited(d, "cut", "");
-  fs::resize_file(p, fs::file_size(p) / 2);
-  EXPECT_THROW(read_heart_model(p), InputError);
+  const fs::path cut = d / "cut.h5";
+  write_heart_model(sample_model(2, 3.0), cut);
+  fs::resize_file(cut, fs::file_size(cut) / 2);
+  EXPECT_THROW(read_heart_model(cut), InputError);
   { std::ofstream(d / "text.h5") << "hello"; }
   expect_input_error([&] { read_heart_model(d / "text.h5"); }, d / "text.h5", "not an HDF5 file");
+  expect_input_error([&] { read_heart_model(d / "absent.h5"); }, d / "absent.h5", "cannot open");
 }
 
 TEST(HeartModelIo, InvalidModelIsNotWritten) {

@@ -209,8 +209,9 @@ print('ok')
     SCOPED_TRACE(name);
     FieldMap pd, cd;
     const TetMesh m = read_vtu(d / (std::string(name) + ".vtu"), &pd, &cd);
-    // VTK's ascii writer keeps fewer digits than a double.
-    expect_same(fx, m, pd, cd, std::string(name) == "vtk_ascii" ? 1e-5 : 0.0);
+    // The ascii writers keep fewer digits than a double (VTK about 6, meshio about 11).
+    const std::string n = name;
+    expect_same(fx, m, pd, cd, n == "vtk_ascii" ? 1e-5 : n == "meshio_ascii" ? 1e-9 : 0.0);
   }
 }
 
@@ -320,7 +321,7 @@ TEST(VtuIo, BadFilesAreInputErrors) {
   expect_input_error([&] { read_vtu(d / "count.vtu"); }, d / "count.vtu", "Points: expected 126 tuples");
   // Connectivity out of range: the first tet's first vertex (0) becomes 999.
   {
-    const std::string key = "Name=\"connectivity\" NumberOfComponents=\"1\" format=\"ascii\">\n";
+    const std::string key = "Name=\"connectivity\" format=\"ascii\">\n";
     std::string s = text;
     const auto k = s.find(key);
     ASSERT_NE(k, std::string::npos);
@@ -347,7 +348,7 @@ TEST(VtuIo, BadFilesAreInputErrors) {
   {
     write_vtu(d / "f.vtu", fx.mesh, {}, fx.cell_data, {.encoding = VtkEncoding::ascii, .int32_fields = {}});
     std::string s = slurp(d / "f.vtu");
-    const std::string key = "Name=\"quality\" NumberOfComponents=\"1\" format=\"ascii\">\n";
+    const std::string key = "Name=\"quality\" format=\"ascii\">\n";
     const auto b = s.find(key) + key.size();
     const auto e = s.find("</DataArray>", b);
     s.replace(b, e - b, "1 2 3\n");
