@@ -16,6 +16,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "surface/vtk_xml.h"
 
 namespace proheart {
 namespace fs = std::filesystem;
@@ -529,7 +530,12 @@ TriMesh read_surface(const fs::path& path) {
   if (ext == ".obj") return read_obj(path);
   if (ext == ".ply") return read_ply(path);
   if (ext == ".stl") return read_stl(path);
-  throw InputError(path.string(), "extension", "unknown surface format '" + ext + "', expected .obj, .ply or .stl");
+  if (ext == ".vtp") {
+    TriMesh m = read_vtp(path);
+    if (m.V.cols() != 3) m.V.resize(0, 3);
+    return m;
+  }
+  throw InputError(path.string(), "extension", "unknown surface format '" + ext + "', expected .obj, .ply, .stl or .vtp");
 }
 
 void write_surface(const TriMesh& mesh, const fs::path& path, const SurfaceWriteOptions& options) {
@@ -542,7 +548,12 @@ void write_surface(const TriMesh& mesh, const fs::path& path, const SurfaceWrite
   if (ext == ".obj") return write_obj(mesh, path);
   if (ext == ".ply") return write_ply(mesh, path, options.binary);
   if (ext == ".stl") return write_stl(mesh, path, options.binary);
-  throw InputError(path.string(), "extension", "unknown surface format '" + ext + "', expected .obj, .ply or .stl");
+  if (ext == ".vtp") {
+    VtkWriteOptions o;
+    o.encoding = options.binary ? VtkEncoding::appended_raw : VtkEncoding::ascii;
+    return write_vtp(path, mesh, {}, {}, o);
+  }
+  throw InputError(path.string(), "extension", "unknown surface format '" + ext + "', expected .obj, .ply, .stl or .vtp");
 }
 
 }  // namespace proheart

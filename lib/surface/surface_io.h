@@ -1,6 +1,7 @@
 #pragma once
 // Triangle-surface files, chosen by extension: Wavefront .obj, Stanford .ply (ascii, binary
-// little- and big-endian), .stl (ascii and binary), VTK XML .vtp (when lib/surface/vtk_xml lands).
+// little- and big-endian), .stl (ascii and binary), VTK XML .vtp (through lib/surface/vtk_xml.h:
+// point and cell data arrays are not kept by these two functions; use read_vtp/write_vtp for them).
 //
 // Coordinates are stored as written (mm, the world frame of the mesh). STL stores each triangle
 // with its own three float32 vertices: on read, exactly equal positions are merged into one
@@ -15,7 +16,8 @@ namespace proheart {
 
 /// How write_surface encodes the file.
 struct SurfaceWriteOptions {
-  bool binary = true;  ///< PLY and STL: binary (little-endian) or ascii; OBJ is always ascii
+  bool binary = true;  ///< PLY, STL: binary (little-endian) or ascii; VTP: appended raw or ascii;
+                      ///< OBJ is always ascii
 };
 
 /// Reads a surface; the format from the extension (.obj, .ply, .stl, .vtp; case-insensitive).

@@ -120,6 +120,43 @@ TEST(SurfaceIO, RoundTripEveryFormatAndMeshioReadsTheSame) {
   }
 }
 
+TEST(SurfaceIO, VtpThroughVtkXmlReadByPythonVtk) {
+  const fs::path dir = test::temp_dir();
+  const TriMesh m = test_mesh();
+  for (const bool binary : {true, false}) {
+    const fs::path p = dir / (binary ? "s-bin.vtp" : "s-asc.vtp");
+    write_surface(m, p, {binary});
+    const TriMesh back = read_surface(p);
+    EXPECT_EQ(back.V, m.V);
+    EXPECT_EQ(back.F, m.F);
+    // Independent reader: python3-vtk9's vtkXMLPolyDataReader.
+    const fs::path dump = p.string() + ".txt";
+    const auto r = test::run_python(
+        "import vtk\n"
+        "from vtk.util.numpy_support import vtk_to_numpy\n"
+        "rd = vtk.vtkXMLPolyDataReader(); rd.SetFileName('" + p.string() + "'); rd.Update()\n"
+        "pd = rd.GetOutput()\n"
+        "pts = vtk_to_numpy(pd.GetPoints().GetData())\n"
+        "polys = vtk_to_numpy(pd.GetPolys().GetConnectivityArray())\n"
+        "with open('" + dump.string() + "', 'w') as f:\n"
+        "    f.write(f'{len(pts)} {pd.GetNumberOfPolys()}\\n')\n"
+        "    for q in pts: f.write(' '.join(repr(float(x)) for x in q) + '\\n')\n"
+        "    f.write(' '.join(str(int(x)) for x in polys) + '\\n')\n");
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::ifstream in(dump);
+    long np = 0, nt = 0;
+    in >> np >> nt;
+    TriMesh o;
+    o.V.resize(np, 3);
+    o.F.resize(nt, 3);
+    for (long i = 0; i < np; ++i) in >> o.V(i, 0) >> o.V(i, 1) >> o.V(i, 2);
+    for (long i = 0; i < nt; ++i) in >> o.F(i, 0) >> o.F(i, 1) >> o.F(i, 2);
+    ASSERT_TRUE(in.good());
+    EXPECT_EQ(o.V, m.V);
+    EXPECT_EQ(o.F, m.F);
+  }
+}
+
 TEST(SurfaceIO, ReadsFilesWrittenByMeshio) {
   const fs::path dir = test::temp_dir();
   // An octahedron with a quad-free triangle list and non-round coordinates.
