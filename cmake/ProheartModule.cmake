@@ -1,10 +1,19 @@
-# proheart_module(NAME [DEPS dep...])
+# proheart_module(NAME [DEPS dep...] [CGAL_SOURCES file.cpp...])
 # Builds lib/NAME/*.cpp into the static library proheart_NAME (an interface library while the
 # module has headers only). Sources are globbed so a new file needs no edit here. Every module
 # links the module before it in PROHEART_MODULES, so a module sees all modules above it.
+#
+# CGAL_SOURCES (the few translation units that instantiate CGAL's heavy templates) go into a
+# separate library proheart_NAME_cgal, linked by the tools and by this module's tests only, so
+# that building the other modules and their tests never compiles CGAL.
 function(proheart_module name)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;CGAL_SOURCES" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  set(cgal_sources "")
+  foreach(f IN LISTS ARG_CGAL_SOURCES)
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/${f})
+    list(APPEND cgal_sources ${CMAKE_CURRENT_SOURCE_DIR}/${f})
+  endforeach()
   set(target proheart_${name})
   if(sources)
     add_library(${target} STATIC ${sources})
@@ -23,4 +32,9 @@ function(proheart_module name)
     target_link_libraries(${target} ${scope} ${ARG_DEPS})
   endif()
   set_property(GLOBAL PROPERTY PROHEART_LAST_MODULE ${target})
+  if(cgal_sources)
+    add_library(${target}_cgal STATIC ${cgal_sources})
+    target_link_libraries(${target}_cgal PUBLIC ${target} CGAL::CGAL)
+    set_property(GLOBAL APPEND PROPERTY PROHEART_CGAL_LIBRARIES ${target}_cgal)
+  endif()
 endfunction()

@@ -1,8 +1,9 @@
 # One executable per tools/<name>.cpp: parse arguments, call the library, write outputs.
+get_property(cgal_libs GLOBAL PROPERTY PROHEART_CGAL_LIBRARIES)
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src IN LISTS tool_sources)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE proheart_io CLI11::CLI11)
+  target_link_libraries(${name} PRIVATE proheart_io ${cgal_libs} CLI11::CLI11)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()

@@ -1,1 +1,1 @@
-proheart_module(surface DEPS CGAL::CGAL ZLIB::ZLIB)
+proheart_module(surface DEPS ZLIB::ZLIB CGAL_SOURCES decimate.cpp hausdorff.cpp)

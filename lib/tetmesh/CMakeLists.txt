@@ -1,1 +1,1 @@
-proheart_module(tetmesh DEPS CGAL::CGAL)
+proheart_module(tetmesh CGAL_SOURCES tetrahedralize.cpp tetrahedralize_labels.cpp)
