@@ -262,7 +262,7 @@ template <class T>
 Image3<T> read_image(const fs::path& path) {
   // The header alone decides whether the file is 3D, before any voxel is read.
   const detail::RawVolume head = detail::read_raw(path, false);
-  PROHEART_REQUIRE(head.frames == 1, path.string(), head.ndim >= 4 ? "dim[4]" : "dims",
+  PROHEART_REQUIRE(head.frames == 1, path.string(), head.frames_field,
                    "a 3D image is required, the file holds " << head.frames << " frames");
   const detail::RawVolume raw = detail::read_raw(path, true);
   return detail::convert_frame<T>(raw, 0);

@@ -35,6 +35,7 @@ struct RawVolume {
   double toffset_ms = 0;          ///< time of frame 0 (ms)
   std::vector<double> times_ms;   ///< explicit frame times (ms) when the format has them
   std::string affine_source = "header";
+  std::string frames_field = "dims";  ///< the header field that holds the frame count
   std::vector<unsigned char> bytes;  ///< frames * voxel_count * disk_type_size(type); empty if header only
 
   std::size_t frame_bytes() const { return geometry.voxel_count() * disk_type_size(type); }

@@ -208,6 +208,7 @@ RawVolume read_nifti(const fs::path& path, bool with_data) {
                        (hc.dims.size() < 3 || hc.dims[2] <= INT32_MAX),
                    file, "dim", "spatial dims beyond 2^31 - 1 are not supported");
   r.frames = 1;
+  r.frames_field = "dim[4]";
   for (std::size_t k = 3; k < hc.dims.size(); ++k) r.frames *= hc.dims[k];
 
   // Affine: sform, else qform, else the pixdim diagonal; in mm.
