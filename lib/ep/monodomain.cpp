@@ -1,0 +1,320 @@
+#include "ep/monodomain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "fem/spectral_bound.h"
+
+namespace proheart {
+
+std::string scheme_name(EpScheme s) {
+  switch (s) {
+    case EpScheme::forward_euler: return "forward_euler";
+    case EpScheme::rk4: return "rk4";
+    case EpScheme::semi_implicit: return "semi_implicit";
+    case EpScheme::strang: return "strang";
+  }
+  return "?";
+}
+
+EpScheme parse_scheme(const std::string& name, const std::string& source) {
+  if (name == "forward_euler" || name == "euler") return EpScheme::forward_euler;
+  if (name == "rk4") return EpScheme::rk4;
+  if (name == "semi_implicit" || name == "imex") return EpScheme::semi_implicit;
+  if (name == "strang" || name == "splitting") return EpScheme::strang;
+  throw InputError(source, "scheme",
+                   "unknown scheme \"" + name +
+                       "\" (expected forward_euler, rk4, semi_implicit or strang)");
+}
+
+double explicit_stable_step(double lambda, const AlievPanfilovParams& model, EpScheme scheme) {
+  const double L = reaction_stiffness_bound(model);
+  switch (scheme) {
+    case EpScheme::forward_euler: return 2.0 / (lambda + L);
+    case EpScheme::rk4: return 2.785 / (lambda + L);
+    case EpScheme::semi_implicit: return 2.0 / L;
+    case EpScheme::strang: return std::numeric_limits<double>::infinity();
+  }
+  return 0;
+}
+
+MonodomainSolver::MonodomainSolver(const TetMesh& mesh, const MonodomainParams& p,
+                                   const std::string& source)
+    : p_(p), source_(source), n_(mesh.point_count()), m_(mesh.tet_count()) {
+  PROHEART_REQUIRE(std::isfinite(p.units.ms_per_unit) && p.units.ms_per_unit > 0, source,
+                   "ms_per_unit", "must be > 0 ms, got " << p.units.ms_per_unit);
+  PROHEART_REQUIRE(std::isfinite(p.dt_ms) && p.dt_ms > 0, source, "dt_ms",
+                   "time step must be > 0 ms, got " << p.dt_ms);
+  PROHEART_REQUIRE(p.theta >= 0.5 && p.theta <= 1, source, "theta",
+                   "must be in [0.5, 1] (unconditionally stable), got " << p.theta);
+  PROHEART_REQUIRE(p.reaction_substep > 0, source, "reaction_substep", "must be > 0");
+  PROHEART_REQUIRE(n_ > 0 && m_ > 0, source, "mesh", "empty mesh");
+  const P1Geometry geo = p1_geometry(mesh, source);
+  mass_ = proheart::lumped_mass(mesh, geo);
+  const SparseMatrix K = anisotropic_stiffness(mesh, geo, p.conductivity, source);
+  const auto bound = max_eigenvalue_lumped(K, mass_);
+  lambda_ = bound.power;
+  lambda_upper_ = bound.gershgorin;
+  const double dt = p.dt_ms / p.units.ms_per_unit;
+  // The Rayleigh quotient converges from below: keep a 2% margin, capped by Gershgorin.
+  const double lam_safe = std::min(1.02 * lambda_, lambda_upper_);
+  const double dt_max = explicit_stable_step(lam_safe, p.model, p.scheme);
+  PROHEART_REQUIRE(dt <= dt_max, source, "dt_ms",
+                   "step " << p.dt_ms << " ms is above the stability bound of "
+                           << scheme_name(p.scheme) << " for this mesh ("
+                           << dt_max * p.units.ms_per_unit << " ms; lambda_max(M^-1 K) = "
+                           << lambda_ << " per model unit): use dt_ms <= "
+                           << 0.9 * dt_max * p.units.ms_per_unit
+                           << (p.scheme == EpScheme::semi_implicit ? "" : " or scheme semi_implicit/strang"));
+  const SparseMatrix Mdiag = [&] {
+    SparseMatrix D(n_, n_);
+    D.reserve(Eigen::VectorXi::Constant(n_, 1));
+    for (Eigen::Index i = 0; i < n_; ++i) D.insert(i, i) = mass_[i];
+    D.makeCompressed();
+    return D;
+  }();
+  switch (p.scheme) {
+    case EpScheme::forward_euler:
+    case EpScheme::rk4: {
+      const Eigen::VectorXd minv = mass_.cwiseInverse();
+      minv_k_ = SparseMatrixRM(minv.asDiagonal() * K);
+      break;
+    }
+    case EpScheme::semi_implicit:
+      solver_ = std::make_unique<SparseSpdSolver>(SparseMatrix(Mdiag + dt * K),
+                                                  SparseSpdSolver::Backend::automatic, "M + dt K");
+      break;
+    case EpScheme::strang:
+      solver_ = std::make_unique<SparseSpdSolver>(SparseMatrix(Mdiag + p.theta * dt * K),
+                                                  SparseSpdSolver::Backend::automatic,
+                                                  "M + theta dt K");
+      rhs_b_ = SparseMatrixRM(Mdiag - (1.0 - p.theta) * dt * K);
+      break;
+  }
+  PROHEART_DEBUG("monodomain: " << describe());
+}
+
+MonodomainSolver::~MonodomainSolver() = default;
+
+double MonodomainSolver::stable_dt_ms(EpScheme scheme) const {
+  return explicit_stable_step(std::min(1.02 * lambda_, lambda_upper_), p_.model, scheme) *
+         p_.units.ms_per_unit;
+}
+
+std::string MonodomainSolver::describe() const {
+  std::ostringstream os;
+  os << "scheme " << scheme_name(p_.scheme) << ", dt " << p_.dt_ms << " ms ("
+     << p_.dt_ms / p_.units.ms_per_unit << " model units), " << n_ << " nodes, " << m_
+     << " tets, d0 " << p_.conductivity.d0 << " mm^2/unit, r " << p_.conductivity.r
+     << ", ms/unit " << p_.units.ms_per_unit << ", lambda_max(M^-1 K) " << lambda_
+     << "/unit, explicit bound rk4 " << stable_dt_ms(EpScheme::rk4) << " ms";
+  if (solver_) os << ", solver " << solver_->backend_name();
+  return os.str();
+}
+
+namespace {
+
+// Charge of stimulus `s` over [t0, t0 + dt) (ms) divided by dt: the mean current in the step.
+double stimulus_mean(const Stimulus& s, double t0, double dt) {
+  const int pulses = s.period_ms > 0 ? s.count : 1;
+  double overlap = 0;
+  for (int j = 0; j < pulses; ++j) {
+    const double a = s.onset_ms + j * s.period_ms, b = a + s.duration_ms;
+    if (a >= t0 + dt) break;
+    overlap += std::max(0.0, std::min(b, t0 + dt) - std::max(a, t0));
+  }
+  return s.amplitude * overlap / dt;
+}
+
+}  // namespace
+
+EpResult MonodomainSolver::run(const EpRunSettings& st) const {
+  const std::string& src = source_;
+  PROHEART_REQUIRE(std::isfinite(st.duration_ms) && st.duration_ms > 0, src, "duration_ms",
+                   "must be > 0 ms, got " << st.duration_ms);
+  PROHEART_REQUIRE(st.save_interval_ms >= 0, src, "save_interval_ms", "must be >= 0 ms");
+  for (std::size_t s = 0; s < st.stimuli.size(); ++s) {
+    const Stimulus& S = st.stimuli[s];
+    const std::string f = "stimuli[" + std::to_string(s) + "]" + (S.name.empty() ? "" : " (" + S.name + ")");
+    PROHEART_REQUIRE(!S.nodes.empty(), src, f, "stimulus has no nodes");
+    for (int i : S.nodes) PROHEART_REQUIRE(i >= 0 && i < n_, src, f, "node " << i << " outside [0, " << n_ << ")");
+    PROHEART_REQUIRE(S.duration_ms > 0 && std::isfinite(S.duration_ms), src, f,
+                     "duration_ms must be > 0, got " << S.duration_ms);
+    PROHEART_REQUIRE(S.amplitude > 0 && std::isfinite(S.amplitude), src, f,
+                     "amplitude must be > 0, got " << S.amplitude);
+    PROHEART_REQUIRE(std::isfinite(S.onset_ms), src, f, "onset_ms must be finite");
+    PROHEART_REQUIRE(S.period_ms >= 0 && S.count >= 1, src, f, "period_ms >= 0 and count >= 1 expected");
+    PROHEART_REQUIRE(S.period_ms == 0 || S.period_ms > S.duration_ms, src, f,
+                     "period_ms must exceed duration_ms");
+  }
+  for (int i : st.probes) PROHEART_REQUIRE(i >= 0 && i < n_, src, "probes", "node " << i << " outside mesh");
+
+  const AlievPanfilovParams& P = p_.model;
+  const double T = p_.units.ms_per_unit;
+  const double dt = p_.dt_ms / T;  // model units
+  const long nsteps = static_cast<long>(std::ceil(st.duration_ms / p_.dt_ms - 1e-9));
+  const Eigen::Index n = n_;
+  const double th = P.threshold;
+
+  EpResult R;
+  R.activation_ms.assign(n, -1.0);
+  R.repolarisation_ms.assign(n, -1.0);
+  R.apd_ms.assign(n, -1.0);
+  R.activation_count.assign(n, 0);
+  R.probe_u.assign(st.probes.size(), {});
+
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n), z = Eigen::VectorXd::Zero(n), uold(n);
+  Eigen::VectorXd I = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd k1u(n), k1z(n), k2u(n), k2z(n), k3u(n), k3z(n), k4u(n), k4z(n), tu(n), tz(n), rhs(n);
+  const double k = P.k, a = P.a, eps = P.eps;
+
+  // du, dz = F(u, z): diffusion (explicit schemes) + reaction + stimulus. Plain loops: vectorisable.
+  auto reaction = [&](const Eigen::VectorXd& U, const Eigen::VectorXd& Z, Eigen::VectorXd& du,
+                      Eigen::VectorXd& dz, bool with_diffusion) {
+    if (with_diffusion) du.noalias() = -(minv_k_ * U);
+    else du.setZero();
+    const double* up = U.data();
+    const double* zp = Z.data();
+    const double* ip = I.data();
+    double* dup = du.data();
+    double* dzp = dz.data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double ui = up[i], zi = zp[i];
+      dup[i] += k * ui * (1.0 - ui) * (ui - a) - ui * zi + ip[i];
+      dzp[i] = -eps * (k * ui * (ui - a - 1.0) + zi);
+    }
+  };
+  // Reaction ODE over `h` model units by explicit midpoint sub-steps (strang).
+  auto react_ode = [&](double h) {
+    const int sub = std::max(1, static_cast<int>(std::ceil(h / p_.reaction_substep - 1e-12)));
+    const double s = h / sub;
+    double* up = u.data();
+    double* zp = z.data();
+    const double* ip = I.data();
+    for (int q = 0; q < sub; ++q)
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double ui = up[i], zi = zp[i];
+        const double fu = k * ui * (1.0 - ui) * (ui - a) - ui * zi + ip[i];
+        const double fz = -eps * (k * ui * (ui - a - 1.0) + zi);
+        const double um = ui + 0.5 * s * fu, zm = zi + 0.5 * s * fz;
+        up[i] = ui + s * (k * um * (1.0 - um) * (um - a) - um * zm + ip[i]);
+        zp[i] = zi + s * (-eps * (k * um * (um - a - 1.0) + zm));
+      }
+  };
+
+  double next_save = 0;
+  auto save_frame = [&](double t_ms) {
+    R.frame_times_ms.push_back(t_ms);
+    std::vector<float> f(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) f[static_cast<std::size_t>(i)] = static_cast<float>(u[i]);
+    R.frames_u.push_back(std::move(f));
+  };
+  auto record_probes = [&](double t_ms) {
+    if (st.probes.empty()) return;
+    R.probe_times_ms.push_back(t_ms);
+    for (std::size_t q = 0; q < st.probes.size(); ++q) R.probe_u[q].push_back(u[st.probes[q]]);
+  };
+  if (st.save_interval_ms > 0) {
+    save_frame(0);
+    next_save = st.save_interval_ms;
+  }
+  record_probes(0);
+
+  std::unique_ptr<Progress> progress;
+  if (st.progress) progress = std::make_unique<Progress>("aliev-panfilov " + scheme_name(p_.scheme), nsteps);
+  Stopwatch watch;
+  const double safe_ms = 0.5 * p_.dt_ms;
+  for (long step = 0; step < nsteps; ++step) {
+    const double t0 = step * p_.dt_ms;
+    // Stimulus current of this step.
+    for (const Stimulus& S : st.stimuli)
+      for (int i : S.nodes) I[i] = 0;
+    for (const Stimulus& S : st.stimuli) {
+      const double c = stimulus_mean(S, t0, p_.dt_ms);
+      if (c != 0)
+        for (int i : S.nodes) I[i] += c;
+    }
+    uold = u;
+    switch (p_.scheme) {
+      case EpScheme::forward_euler:
+        reaction(u, z, k1u, k1z, true);
+        u += dt * k1u;
+        z += dt * k1z;
+        break;
+      case EpScheme::rk4:
+        reaction(u, z, k1u, k1z, true);
+        tu = u + 0.5 * dt * k1u;
+        tz = z + 0.5 * dt * k1z;
+        reaction(tu, tz, k2u, k2z, true);
+        tu = u + 0.5 * dt * k2u;
+        tz = z + 0.5 * dt * k2z;
+        reaction(tu, tz, k3u, k3z, true);
+        tu = u + dt * k3u;
+        tz = z + dt * k3z;
+        reaction(tu, tz, k4u, k4z, true);
+        u += (dt / 6.0) * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
+        z += (dt / 6.0) * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
+        break;
+      case EpScheme::semi_implicit:
+        reaction(u, z, k1u, k1z, false);
+        rhs = mass_.cwiseProduct(u + dt * k1u);
+        z += dt * k1z;
+        solver_->solve(rhs, u);
+        break;
+      case EpScheme::strang:
+        react_ode(0.5 * dt);
+        rhs.noalias() = rhs_b_ * u;
+        solver_->solve(rhs, u);
+        react_ode(0.5 * dt);
+        break;
+    }
+    const double t1 = t0 + p_.dt_ms;
+    // Events and blow-up check (one pass).
+    double umax = 0;
+    Eigen::Index bad = -1;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double un = u[i], uo = uold[i];
+      const double au = std::abs(un);
+      if (!(au <= 10.0) || !std::isfinite(z[i])) {
+        bad = i;
+        break;
+      }
+      umax = std::max(umax, au);
+      if (uo < th && un >= th) {
+        const double ta = t0 + p_.dt_ms * (th - uo) / (un - uo);
+        if (R.activation_count[i] == 0) R.activation_ms[i] = ta;
+        ++R.activation_count[i];
+      } else if (uo >= th && un < th && R.activation_count[i] > 0 && R.repolarisation_ms[i] < 0) {
+        R.repolarisation_ms[i] = t0 + p_.dt_ms * (uo - th) / (uo - un);
+      }
+    }
+    if (bad >= 0) {
+      std::ostringstream os;
+      os << "aliev-panfilov " << scheme_name(p_.scheme) << " blew up at step " << step + 1 << " (t = "
+         << t1 << " ms): u = " << u[bad] << " at node " << bad << " with dt = " << p_.dt_ms
+         << " ms; use a smaller step, e.g. dt_ms = " << safe_ms
+         << (p_.scheme == EpScheme::strang ? "" : ", or scheme strang");
+      throw NumericalError(os.str());
+    }
+    R.max_abs_u = std::max(R.max_abs_u, umax);
+    record_probes(t1);
+    if (st.save_interval_ms > 0 && t1 >= next_save - 1e-9 * st.save_interval_ms) {
+      save_frame(t1);
+      next_save += st.save_interval_ms;
+    }
+    if (progress && (step % 64 == 0)) progress->update(static_cast<std::size_t>(step));
+  }
+  if (progress) progress->finish();
+  R.steps = nsteps;
+  R.wall_ms = watch.elapsed_ms();
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (R.activation_ms[i] >= 0 && R.repolarisation_ms[i] >= 0)
+      R.apd_ms[i] = R.repolarisation_ms[i] - R.activation_ms[i];
+  return R;
+}
+
+}  // namespace proheart

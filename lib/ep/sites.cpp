@@ -1,0 +1,157 @@
+#include "ep/sites.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/error.h"
+
+namespace proheart {
+
+std::vector<int> nodes_in_sphere(const Points& P, const Vec3& c, double r) {
+  std::vector<int> out;
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    if ((P.row(i).transpose() - c).squaredNorm() <= r * r) out.push_back(static_cast<int>(i));
+  return out;
+}
+
+std::vector<int> tets_in_sphere(const TetMesh& m, const Vec3& c, double r) {
+  std::vector<int> out;
+  for (Eigen::Index t = 0; t < m.tet_count(); ++t) {
+    Vec3 g = Vec3::Zero();
+    for (int a = 0; a < 4; ++a) g += m.points.row(m.tets(t, a)).transpose();
+    if ((g / 4 - c).squaredNorm() <= r * r) out.push_back(static_cast<int>(t));
+  }
+  return out;
+}
+
+void scale_conductivity(std::vector<double>& s, Eigen::Index m, const std::vector<int>& tets, double f) {
+  PROHEART_REQUIRE(std::isfinite(f) && f >= 0, "pathology", "conductivity_factor", "must be >= 0, got " << f);
+  if (s.empty()) s.assign(static_cast<std::size_t>(m), 1.0);
+  for (int t : tets) s[static_cast<std::size_t>(t)] *= f;
+}
+
+std::vector<int> tets_with_labels(const std::vector<int>& tl, const std::vector<int>& labels) {
+  const std::set<int> want(labels.begin(), labels.end());
+  std::vector<int> out;
+  for (std::size_t t = 0; t < tl.size(); ++t)
+    if (want.count(tl[t])) out.push_back(static_cast<int>(t));
+  return out;
+}
+
+namespace {
+
+std::vector<int> surface_nodes(const std::map<std::string, Triangles>& s, const std::string& name,
+                               Eigen::Index n, const std::string& source) {
+  const auto it = s.find(name);
+  PROHEART_REQUIRE(it != s.end() && it->second.rows() > 0, source, "surfaces/" + name,
+                   "the model has no \"" << name << "\" surface (needed to place the early activation sites)");
+  std::set<int> ids;
+  for (Eigen::Index f = 0; f < it->second.rows(); ++f)
+    for (int a = 0; a < 3; ++a) {
+      const int v = it->second(f, a);
+      PROHEART_REQUIRE(v >= 0 && v < n, source, "surfaces/" + name, "vertex " << v << " outside the mesh");
+      ids.insert(v);
+    }
+  return {ids.begin(), ids.end()};
+}
+
+Vec3 centroid(const Points& P, const std::vector<int>& ids) {
+  Vec3 c = Vec3::Zero();
+  for (int i : ids) c += P.row(i).transpose();
+  return c / static_cast<double>(ids.size());
+}
+
+}  // namespace
+
+std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const std::map<std::string, Triangles>& surfaces,
+                                         const DurrerSiteParams& p, const std::string& source) {
+  const Points& P = mesh.points;
+  const auto lv = surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
+  const auto rv = surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
+  const Vec3 lvc = centroid(P, lv), rvc = centroid(P, rv);
+  // Axis direction (apex -> base).
+  Vec3 apex, base;
+  const auto bit = surfaces.find("base");
+  if (bit != surfaces.end() && bit->second.rows() > 0) {
+    base = centroid(P, surface_nodes(surfaces, "base", mesh.point_count(), source));
+    double best = -1;
+    for (int i : lv) {
+      const double d = (P.row(i).transpose() - base).squaredNorm();
+      if (d > best) { best = d; apex = P.row(i).transpose(); }
+    }
+  } else {
+    Mat3 C = Mat3::Zero();
+    for (int i : lv) {
+      const Vec3 d = P.row(i).transpose() - lvc;
+      C += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+    Vec3 ax = es.eigenvectors().col(2);
+    double lo = 1e300, hi = -1e300;
+    for (int i : lv) {
+      const double s = (P.row(i).transpose() - lvc).dot(ax);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+    // The apex is the narrow end: the end whose 10% slab holds fewer nodes.
+    int nlo = 0, nhi = 0;
+    for (int i : lv) {
+      const double s = (P.row(i).transpose() - lvc).dot(ax);
+      nlo += s < lo + 0.1 * (hi - lo);
+      nhi += s > hi - 0.1 * (hi - lo);
+    }
+    if (nhi < nlo) { ax = -ax; std::swap(lo, hi); lo = -lo; hi = -hi; }
+    apex = lvc + lo * ax;
+    base = lvc + hi * ax;
+  }
+  Vec3 axis = base - apex;
+  const double len = axis.norm();
+  PROHEART_REQUIRE(len > 0, source, "surfaces/lv_endo", "degenerate LV (no long axis)");
+  axis /= len;
+  Vec3 septal = rvc - lvc;
+  septal -= septal.dot(axis) * axis;
+  PROHEART_REQUIRE(septal.norm() > 1e-9 * len, source, "surfaces/rv_endo",
+                   "the RV centroid lies on the LV axis: cannot tell the septum");
+  septal.normalize();
+  Vec3 anterior = p.anterior_hint - p.anterior_hint.dot(axis) * axis - p.anterior_hint.dot(septal) * septal;
+  if (anterior.norm() < 1e-6) anterior = axis.cross(septal);
+  anterior.normalize();
+
+  auto place = [&](const std::vector<int>& nodes, double theta_deg, double h, const std::string& name,
+                   const std::string& side, double onset) {
+    const double th = theta_deg * M_PI / 180.0;
+    const Vec3 dir = std::cos(th) * septal + std::sin(th) * anterior;
+    const Vec3 on_axis = apex + h * len * axis;
+    // Endocardial node nearest the ray from the axis point in direction dir, near height h.
+    double best = 1e300;
+    int bi = nodes.front();
+    for (int i : nodes) {
+      const Vec3 d = P.row(i).transpose() - on_axis;
+      const double along = d.dot(axis);
+      const Vec3 radial = d - along * axis;
+      const double rn = radial.norm();
+      const double ang = rn > 0 ? std::acos(std::clamp(radial.dot(dir) / rn, -1.0, 1.0)) : M_PI;
+      const double score = along * along / (len * len) + 0.25 * ang * ang;
+      if (score < best) { best = score; bi = i; }
+    }
+    ActivationSite s;
+    s.side = side;
+    s.center = P.row(bi).transpose();
+    s.stimulus.name = name;
+    for (int i : nodes)
+      if ((P.row(i).transpose() - s.center).norm() <= p.radius_mm) s.stimulus.nodes.push_back(i);
+    s.stimulus.onset_ms = onset;
+    s.stimulus.duration_ms = p.duration_ms;
+    s.stimulus.amplitude = p.amplitude;
+    return s;
+  };
+  return {place(lv, 0, 0.5, "lv_septal", "lv", p.lv_onset_ms),
+          place(lv, 45, 0.65, "lv_anterior_paraseptal", "lv", p.lv_onset_ms),
+          place(lv, -45, 0.35, "lv_posterior_paraseptal", "lv", p.lv_onset_ms),
+          place(rv, 60, 0.5, "rv_anterior", "rv", p.rv_onset_ms)};
+}
+
+}  // namespace proheart
