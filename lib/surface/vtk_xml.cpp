@@ -128,6 +128,12 @@ class XmlParser {
   }
 
   XmlNode parse_element() {
+    struct Depth {
+      int& d;
+      explicit Depth(int& x) : d(++x) {}
+      ~Depth() { --d; }
+    } depth(depth_);
+    if (depth_ > 64) fail("elements nested deeper than 64 levels");
     XmlNode n;
     ++p_;  // '<'
     n.name = parse_name();
@@ -206,6 +212,7 @@ class XmlParser {
   const std::string& file_;
   std::size_t p_ = 0;
   bool stop_ = false;
+  int depth_ = 0;
 };
 
 // ---- base64 ------------------------------------------------------------------------------
@@ -421,10 +428,15 @@ Array read_array(const XmlNode& a, const VtkFileContext& c, const std::string& f
                                         std::to_string(out.ncomp));
   const std::size_t count = tuples * static_cast<std::size_t>(out.ncomp);
   const std::size_t bytes = count * type_size(*t);
+  // Refuse sizes the file cannot hold before allocating (zlib compresses at most ~1032:1).
+  const double room = static_cast<double>(c.content->size()) * (c.zlib ? 1100.0 : 1.0) + 64.0;
+  if (static_cast<double>(tuples) * out.ncomp > room)
+    throw InputError(c.file, field, "claims " + std::to_string(tuples) + " tuples but the file is only " +
+                                        std::to_string(c.content->size()) + " bytes");
   const std::string* fmt = a.attr("format");
   const std::string f = fmt ? *fmt : "ascii";
   if (f == "ascii") {
-    out.v.reserve(count);
+    out.v.reserve(std::min(count, a.text.size() / 2 + 1));
     const char* p = a.text.c_str();
     for (;;) {
       while (*p && std::isspace(static_cast<unsigned char>(*p))) ++p;
@@ -536,11 +548,11 @@ struct ParsedVtk {
   }
 
   Points read_points(std::size_t n) const {
-    Points P(static_cast<Eigen::Index>(n), 3);
-    if (n == 0) return P;
+    if (n == 0) return Points(0, 3);
     const XmlNode* pts = piece->kid("Points");
     if (!pts || !pts->kid("DataArray")) throw InputError(ctx.file, "Points", "missing");
     const Array a = read_array(*pts->kid("DataArray"), ctx, "Points", n, 3);
+    Points P(static_cast<Eigen::Index>(n), 3);
     std::copy(a.v.begin(), a.v.end(), P.data());
     return P;
   }

@@ -40,6 +40,7 @@ class Tokens {
     }
   }
   std::size_t line() const { return line_; }
+  std::size_t size() const { return s_.size(); }
   const std::string& file() const { return file_; }
 
   template <class T>
@@ -106,7 +107,8 @@ TetMesh read_medit(const fs::path& path, std::vector<int>* tet_refs, MeditExtras
       PROHEART_REQUIRE(dim == 3, file, "Dimension", "expected 3, got " << dim);
     } else if (kw == "vertices") {
       const long long n = tk.number<long long>("Vertices", "the vertex count");
-      PROHEART_REQUIRE(n >= 0 && n < (1LL << 31), file, "Vertices", "bad count " << n);
+      PROHEART_REQUIRE(n >= 0 && n < (1LL << 31) && static_cast<std::size_t>(n) * 8 <= tk.size(), file, "Vertices",
+                       "bad count " << n << " (the file has " << tk.size() << " bytes)");
       mesh.points.resize(n, 3);
       vrefs.resize(static_cast<std::size_t>(n));
       for (long long i = 0; i < n; ++i) {
@@ -120,7 +122,8 @@ TetMesh read_medit(const fs::path& path, std::vector<int>* tet_refs, MeditExtras
       const int nv = tet ? 4 : 3;
       PROHEART_REQUIRE(have_vertices, file, sec, "appears before Vertices");
       const long long n = tk.number<long long>(sec, "the element count");
-      PROHEART_REQUIRE(n >= 0 && n < (1LL << 31), file, sec, "bad count " << n);
+      PROHEART_REQUIRE(n >= 0 && n < (1LL << 31) && static_cast<std::size_t>(n) * 2 * (nv + 1) <= tk.size(), file, sec,
+                       "bad count " << n << " (the file has " << tk.size() << " bytes)");
       Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> E(n, nv);
       std::vector<int> refs(static_cast<std::size_t>(n));
       const long long np = mesh.points.rows();

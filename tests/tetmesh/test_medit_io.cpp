@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <random>
 
 #include "core/error.h"
 #include "test_support.h"
@@ -148,6 +149,36 @@ TEST(MeditIo, BadFilesAreInputErrors) {
   const fs::path junk = file("junk.mesh", "solid stl\nfacet normal 0 0 1\n");
   expect_input_error([&] { read_medit(junk); }, junk, "unknown medit keyword");
   expect_input_error([&] { read_medit(d / "absent.mesh"); }, d / "absent.mesh", "cannot open");
+}
+
+TEST(MeditIo, GarbledFilesOnlyThrowInputError) {
+  std::vector<int> refs;
+  const TetMesh mesh = two_cubes(&refs);
+  const fs::path d = test::temp_dir();
+  write_medit(d / "good.mesh", mesh, refs);
+  std::ifstream in(d / "good.mesh", std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), {});
+  std::mt19937 rng(11);
+  const char alphabet[] = "0123456789 \n-.eE#xV9";
+  int errors = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::string s = good;
+    if (trial < 60) s.resize(std::uniform_int_distribution<std::size_t>(0, s.size() - 1)(rng));
+    else
+      for (int f = 0; f < 1 + trial % 4; ++f)
+        s[std::uniform_int_distribution<std::size_t>(0, s.size() - 1)(rng)] =
+            alphabet[std::uniform_int_distribution<std::size_t>(0, sizeof alphabet - 2)(rng)];
+    std::ofstream(d / "bad.mesh", std::ios::binary) << s;
+    try {
+      const TetMesh m = read_medit(d / "bad.mesh");
+      EXPECT_LT(m.tets.maxCoeff(), m.points.rows());
+    } catch (const InputError&) {
+      ++errors;
+    } catch (const std::exception& ex) {
+      ADD_FAILURE() << "trial " << trial << ": " << ex.what();
+    }
+  }
+  EXPECT_GE(errors, 55);  // truncations that cut a section short
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <random>
 
 #include "core/error.h"
 #include "surface/vtk_xml.h"
@@ -355,6 +356,46 @@ TEST(VtuIo, BadFilesAreInputErrors) {
     spit(d / "fshort.vtu", s);
     expect_input_error([&] { read_vtu(d / "fshort.vtu"); }, d / "fshort.vtu", "CellData/quality: expected 384 tuples");
   }
+}
+
+// Truncated and garbled files either read (a byte flip may land in a value) or throw InputError;
+// nothing else escapes (run under -DPROHEART_SANITIZE=ON to catch memory errors).
+TEST(VtuIo, GarbledFilesOnlyThrowInputError) {
+  const TetMesh mesh = kuhn_grid(2, 1.0);
+  Eigen::MatrixXd q = Eigen::MatrixXd::Ones(mesh.tets.rows(), 1);
+  const fs::path d = test::temp_dir();
+  std::mt19937 rng(7);
+  int errors = 0, reads = 0;
+  for (int e = 0; e < 3; ++e) {
+    const fs::path p = d / "m.vtu";
+    write_vtu(p, mesh, {}, {{"q", q}}, {.encoding = encoding(e), .int32_fields = {}});
+    const std::string good = slurp(p);
+    for (int trial = 0; trial < 150; ++trial) {
+      std::string s = good;
+      if (trial < 50) {
+        s.resize(std::uniform_int_distribution<std::size_t>(0, s.size() - 1)(rng));
+      } else {
+        const int flips = trial < 100 ? 1 : 8;
+        for (int f = 0; f < flips; ++f)
+          s[std::uniform_int_distribution<std::size_t>(0, s.size() - 1)(rng)] =
+              static_cast<char>(std::uniform_int_distribution<int>(0, 255)(rng));
+      }
+      const fs::path bad = d / "bad.vtu";
+      spit(bad, s);
+      try {
+        FieldMap cd;
+        const TetMesh m = read_vtu(bad, nullptr, &cd);
+        ++reads;
+        EXPECT_LT(m.tets.maxCoeff(), m.points.rows());
+      } catch (const InputError&) {
+        ++errors;
+      } catch (const std::exception& ex) {
+        ADD_FAILURE() << kEncodings[e] << " trial " << trial << ": " << ex.what();
+      }
+    }
+  }
+  EXPECT_GE(errors, 150);  // at least every truncation inside the data
+  std::printf("garbled VTU: %d InputErrors, %d reads\n", errors, reads);
 }
 
 TEST(VtuIo, InvertedAndFlatTets) {
