@@ -101,6 +101,13 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "scripts", "bench", "results", "mesh_from_image.md"))
     args = ap.parse_args()
     exe = os.path.join(args.build, "bin", "mesh-from-image")
+    if not os.path.exists(args.image):
+        # No sample data yet: render the same static phantom (1.5 mm labels, fine exact surfaces).
+        ph = tempfile.mkdtemp(prefix="bench_phantom_")
+        subprocess.run([os.path.join(args.build, "bin", "make-phantom"), "--out", ph, "--static", "--modality",
+                        "labels", "--spacing", "1.5", "1.5", "1.5", "--surface-edge", "0.5", "-q"], check=True)
+        args.image, args.surfaces = os.path.join(ph, "labels.nii.gz"), os.path.join(ph, "surfaces")
+        print(f"{args.image} made by make-phantom", flush=True)
     exact = [f for f in sorted(glob.glob(os.path.join(args.surfaces, "frame_000_*.obj")))
              if os.path.basename(f).split("frame_000_")[1][:-4] in ("lv_endo", "rv_endo", "epi", "base")]
     if not exact:
@@ -142,7 +149,7 @@ def main():
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     lines = ["# mesh-from-image on the phantom: accuracy against speed", "",
              f"Machine: {cpu}, nproc {os.cpu_count()}; date {datetime.date.today().isoformat()}.",
-             f"Input: `{os.path.relpath(args.image, ROOT)}` (label 1 = myocardium"
+             f"Input: `{os.path.relpath(args.image, ROOT) if args.image.startswith(ROOT) else 'make-phantom --static --modality labels --spacing 1.5 1.5 1.5 --surface-edge 0.5'}` (label 1 = myocardium"
              + (f", {voxel:g} mm voxels" if voxel else "") + "); exact surfaces: "
              + ", ".join(f"`{os.path.basename(f)}`" for f in exact) + ".",
              "Command: `mesh-from-image IMAGE --labels 1 --cell-size H --facet-size H` (other options default"

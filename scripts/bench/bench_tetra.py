@@ -5,7 +5,8 @@ angle and radius-edge ratio of both meshes with the same independent NumPy code,
 scripts/bench/results/tetra.md.
 
 Usage: scripts/bench/bench_tetra.py [--build build] [--surface SURF.ply] [--cell-size MM ...]
-Without --surface, the surface is made from the sample image with surface-from-mask.
+Without --surface, the surface is the decimated myocardium surface that mesh-from-image makes
+from the sample label image (or from make-phantom's if sample_data is absent).
 """
 import argparse
 import datetime
@@ -117,7 +118,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--surface", help="closed surface (.ply/.obj/.stl/.vtp); default: from the sample image")
-    ap.add_argument("--image", default=os.path.join(ROOT, "sample_data", "phantom_ed.nii.gz"))
+    ap.add_argument("--image", default=os.path.join(ROOT, "sample_data", "static", "labels.nii.gz"))
     ap.add_argument("--cell-size", type=float, nargs="+", default=[4.0, 3.0])
     ap.add_argument("--out", default=os.path.join(ROOT, "scripts", "bench", "results", "tetra.md"))
     args = ap.parse_args()
@@ -125,11 +126,28 @@ def main():
     tmp = tempfile.mkdtemp(prefix="bench_tetra_")
     surf = args.surface
     if not surf:
-        surf = os.path.join(tmp, "surface.ply")
-        run([os.path.join(bin_dir, "surface-from-mask"), args.image, surf, "--decimate-faces", "12000", "-q"])
-    m = meshio.read(surf)
-    V = m.points.astype(float)
-    F = np.vstack([c.data for c in m.cells if c.type == "triangle"]).astype(np.int64)
+        # The decimated myocardium surface that mesh-from-image meshes (label 1 of the sample).
+        if not os.path.exists(args.image):
+            ph = os.path.join(tmp, "phantom")
+            run([os.path.join(bin_dir, "make-phantom"), "--out", ph, "--static", "--modality", "labels",
+                 "--spacing", "1.5", "1.5", "1.5", "--no-surfaces", "-q"])
+            args.image = os.path.join(ph, "labels.nii.gz")
+        run([os.path.join(bin_dir, "mesh-from-image"), args.image, "--labels", "1", "--out", os.path.join(tmp, "mfi"),
+             "-q"])
+        surf = os.path.join(tmp, "mfi", "heart_surface.vtp")
+    if surf.endswith(".vtp"):
+        import vtk
+        from vtk.util.numpy_support import vtk_to_numpy
+        rd = vtk.vtkXMLPolyDataReader()
+        rd.SetFileName(surf)
+        rd.Update()
+        pd = rd.GetOutput()
+        V = vtk_to_numpy(pd.GetPoints().GetData()).astype(float)
+        F = vtk_to_numpy(pd.GetPolys().GetData()).reshape(-1, 4)[:, 1:].astype(np.int64)
+    else:
+        m = meshio.read(surf)
+        V = m.points.astype(float)
+        F = np.vstack([c.data for c in m.cells if c.type == "triangle"]).astype(np.int64)
     smesh = os.path.join(tmp, "surface.smesh")
     nholes = write_smesh(smesh, V, F)
     rows = []
