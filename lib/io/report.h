@@ -1,0 +1,76 @@
+#pragma once
+// Reports: JSON (machine), CSV (curves), PNG (plots, io/plot.h) and one HTML page that shows them,
+// generic pieces first, then the heart-function report of lib/analysis' MotionAnalysis.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/motion_analysis.h"
+
+namespace proheart {
+
+/// Writes `j` (indented) atomically.
+void write_json_file(const nlohmann::json& j, const std::filesystem::path& path);
+
+/// Columns of equal length under a header row; non-finite values are written as empty cells.
+struct CsvTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> columns;
+};
+/// Writes the table as CSV (comma-separated, '.' decimal, 10 significant digits), atomically.
+/// Throws InputError (field "csv") if the header and columns disagree in number or length.
+void write_csv(const CsvTable& table, const std::filesystem::path& path);
+
+/// One row of the HTML summary table; `truth` and `error` may be empty.
+struct SummaryRow {
+  std::string name, value, unit, truth, error;
+};
+struct HtmlFigure {
+  std::string file;     ///< path relative to the HTML page
+  std::string caption;
+};
+struct HtmlReport {
+  std::string title;
+  std::vector<std::pair<std::string, std::string>> inputs;  ///< (name, value) shown above the table
+  std::vector<SummaryRow> rows;
+  std::vector<std::string> conventions;
+  std::vector<HtmlFigure> figures;
+  std::vector<std::string> data_files;  ///< links (relative paths)
+  std::vector<std::string> notes;
+};
+/// Writes a self-contained HTML page (text HTML-escaped; images referenced, not embedded).
+void write_html_report(const HtmlReport& report, const std::filesystem::path& path);
+
+/// Comparison with the phantom's ground truth (lib/phantom's truth.json): per row, the measured
+/// value, the truth and the error (measured - truth). Frames are matched by time (|dt| < 1e-6 ms);
+/// the truth rotation of a level is the truth's per-frame rotation profile (given at the base,
+/// equator and apex material levels, ED local z) interpolated linearly to the mean ED axial
+/// position of the level's points (exact for the phantom, whose rotation is linear in z); twist
+/// is the difference of those. Throws InputError naming `truth_file` and the key if the truth
+/// lacks a field or its frames do not match the analysis' times.
+struct TruthComparison {
+  nlohmann::json json;            ///< {"lv_ef_percent": {"measured", "truth", "error"}, ...}
+  std::vector<SummaryRow> rows;   ///< the same for the HTML table
+};
+TruthComparison compare_with_phantom_truth(const MotionAnalysis& a, const nlohmann::json& truth,
+                                           const std::string& truth_file);
+
+struct HeartReportOptions {
+  std::string title = "proheart heart function report";
+  std::vector<std::pair<std::string, std::string>> inputs;  ///< shown in the page (files, options)
+  nlohmann::json metadata = nlohmann::json::object();         ///< stored in report.json ("metadata")
+  const nlohmann::json* truth = nullptr;                      ///< phantom truth, or null
+  std::string truth_file;
+};
+
+/// Writes into `dir` (which must exist): report.json (to_json(a) + metadata + truth
+/// comparison), volumes.csv, rotation.csv, radial.csv, thickness.csv, strain.csv (when computed),
+/// volumes.png, rotation.png, radial.png, thickness.png, strain.png, strain_segments.png (when
+/// computed), report.html. Returns the report JSON.
+nlohmann::json write_heart_report(const MotionAnalysis& a, const std::filesystem::path& dir,
+                                  const HeartReportOptions& options = {});
+
+}  // namespace proheart
