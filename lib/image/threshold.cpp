@@ -75,8 +75,10 @@ OtsuResult threshold_otsu(const Image3<T>& image, const OtsuParams& params) {
     if (std::isfinite(x)) ss_total += (x - mu) * (x - mu);
   }
   // Split after bin b: class 0 = bins [0, b], class 1 = bins (b, nb).
+  // A run of consecutive splits with the same criterion (empty bins between the classes) is a
+  // plateau: the threshold goes to its middle.
   double best = -1;
-  int best_b = 0;
+  int best_b = 0, best_hi = 0;
   double n0 = 0, s0 = 0;
   for (int b = 0; b + 1 < nb; ++b) {
     n0 += hist[b];
@@ -87,11 +89,13 @@ OtsuResult threshold_otsu(const Image3<T>& image, const OtsuParams& params) {
     const double between = n0 * n1 * (m0 - m1) * (m0 - m1) / (n_total * n_total);
     if (between > best) {
       best = between;
-      best_b = b;
+      best_b = best_hi = b;
+    } else if (between == best && b == best_hi + 1) {
+      best_hi = b;
     }
   }
   OtsuResult r;
-  r.threshold = per_value ? lo + best_b + 1 : lo + (best_b + 1) * width;
+  r.threshold = lo + (0.5 * (best_b + best_hi) + 1) * width;
   r.separability = ss_total > 0 ? best * n_total / ss_total : 0;
   r.mask = threshold_value(image, r.threshold);
   return r;

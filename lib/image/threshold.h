@@ -27,7 +27,8 @@ struct OtsuParams {
 
 struct OtsuResult {
   /// The mask is value >= threshold. It is the lower edge of the first bin of the upper class
-  /// (for integer images with one bin per value: the smallest value of the upper class).
+  /// (for integer images with one bin per value: the smallest value of the upper class); when
+  /// consecutive splits tie (empty bins between the classes), the middle of their edges.
   double threshold = 0;
   /// Otsu's criterion at the optimum: between-class variance / total variance, in [0, 1]
   /// (computed on the histogram).
@@ -36,7 +37,8 @@ struct OtsuResult {
 };
 
 /// Otsu's threshold: the split of the histogram that maximises the between-class variance
-/// w0 w1 (mu0 - mu1)^2. Ties go to the lowest split. An image with fewer than two distinct
+/// w0 w1 (mu0 - mu1)^2 (class means from the voxel values, not the bin centres). Among
+/// splits that tie without being consecutive, the lowest wins. An image with fewer than two distinct
 /// finite values is an InputError (field "voxels"). `params.bins` >= 2.
 template <class T>
 OtsuResult threshold_otsu(const Image3<T>& image, const OtsuParams& params = {});
