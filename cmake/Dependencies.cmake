@@ -43,3 +43,9 @@ foreach(lib opencv_imgcodecs opencv_imgproc opencv_core)
   find_library(CV_${lib}_LIBRARY ${lib} REQUIRED)
   target_link_libraries(proheart_opencv INTERFACE ${CV_${lib}_LIBRARY})
 endforeach()
+
+# GDCM 3.0 (DICOM series): linked by lib/image, included only by lib/image/dicom_io.cpp.
+# libgdcm-tools must be installed or GDCMConfig.cmake warns about missing executables.
+find_package(GDCM CONFIG REQUIRED)
+add_library(proheart_gdcm INTERFACE)
+target_link_libraries(proheart_gdcm INTERFACE gdcmMSFF gdcmDSED gdcmCommon)

@@ -1,1 +1,1 @@
-proheart_module(image DEPS proheart_nifti)
+proheart_module(image DEPS proheart_nifti proheart_gdcm)

@@ -91,7 +91,9 @@ void write_sequence(const Sequence4& seq, const std::filesystem::path& path,
 
 /// Reads a folder of single-frame DICOM images (GDCM) as a 4D sequence: images are grouped into
 /// slices by ImagePositionPatient projected on the slice normal (the cross product of the two
-/// ImageOrientationPatient directions) and ordered in time by TriggerTime (ms) within a slice;
+/// ImageOrientationPatient directions taken column x row, the reverse of DICOM's row x column
+/// normal, so that slices come in the order of the reference NIfTI of the Sunnybrook data; the
+/// affine then has a negative determinant) and ordered in time by TriggerTime (ms) within a slice;
 /// frame f holds the f-th time of every slice, its time being the mean TriggerTime of those
 /// images. The affine is built from ImageOrientationPatient, ImagePositionPatient of the first
 /// slice, PixelSpacing and the spacing between slice positions, converted to NIfTI RAS; index i
