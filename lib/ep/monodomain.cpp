@@ -81,7 +81,7 @@ MonodomainSolver::MonodomainSolver(const TetMesh& mesh, const MonodomainParams& 
     case EpScheme::forward_euler:
     case EpScheme::rk4: {
       const Eigen::VectorXd minv = mass_.cwiseInverse();
-      minv_k_ = SparseMatrixRM(minv.asDiagonal() * K);
+      minv_k_ = SparseMatrixRM(-(minv.asDiagonal() * K));  // stored negated: du = A u
       break;
     }
     case EpScheme::semi_implicit:
@@ -175,7 +175,7 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
   // du, dz = F(u, z): diffusion (explicit schemes) + reaction + stimulus. Plain loops: vectorisable.
   auto reaction = [&](const Eigen::VectorXd& U, const Eigen::VectorXd& Z, Eigen::VectorXd& du,
                       Eigen::VectorXd& dz, bool with_diffusion) {
-    if (with_diffusion) du.noalias() = -(minv_k_ * U);
+    if (with_diffusion) du.noalias() = minv_k_ * U;
     else du.setZero();
     const double* up = U.data();
     const double* zp = Z.data();

@@ -111,7 +111,7 @@ class MonodomainSolver {
   std::string source_;
   Eigen::Index n_ = 0, m_ = 0;
   Eigen::VectorXd mass_;
-  SparseMatrixRM minv_k_;  ///< M^-1 K (explicit schemes)
+  SparseMatrixRM minv_k_;  ///< -M^-1 K (explicit schemes), row-major for the mat-vec
   SparseMatrixRM rhs_b_;   ///< strang: M - (1 - theta) dt K
   std::unique_ptr<SparseSpdSolver> solver_;
   double lambda_ = 0, lambda_upper_ = 0;

@@ -72,38 +72,42 @@ std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const std::map<std
   const auto lv = surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
   const auto rv = surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
   const Vec3 lvc = centroid(P, lv), rvc = centroid(P, rv);
-  // Axis direction (apex -> base).
+  // Long axis: the principal axis of the lv_endo nodes, oriented toward the base centroid if
+  // there is a base surface, else toward the wide end (the apex is the narrow end).
   Vec3 apex, base;
+  Mat3 C = Mat3::Zero();
+  for (int i : lv) {
+    const Vec3 d = P.row(i).transpose() - lvc;
+    C += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+  Vec3 ax = es.eigenvectors().col(2);
   const auto bit = surfaces.find("base");
   if (bit != surfaces.end() && bit->second.rows() > 0) {
-    base = centroid(P, surface_nodes(surfaces, "base", mesh.point_count(), source));
-    double best = -1;
-    for (int i : lv) {
-      const double d = (P.row(i).transpose() - base).squaredNorm();
-      if (d > best) { best = d; apex = P.row(i).transpose(); }
-    }
+    const Vec3 bc = centroid(P, surface_nodes(surfaces, "base", mesh.point_count(), source));
+    if ((bc - lvc).dot(ax) < 0) ax = -ax;
   } else {
-    Mat3 C = Mat3::Zero();
-    for (int i : lv) {
-      const Vec3 d = P.row(i).transpose() - lvc;
-      C += d * d.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Mat3> es(C);
-    Vec3 ax = es.eigenvectors().col(2);
     double lo = 1e300, hi = -1e300;
     for (int i : lv) {
       const double s = (P.row(i).transpose() - lvc).dot(ax);
       lo = std::min(lo, s);
       hi = std::max(hi, s);
     }
-    // The apex is the narrow end: the end whose 10% slab holds fewer nodes.
     int nlo = 0, nhi = 0;
     for (int i : lv) {
       const double s = (P.row(i).transpose() - lvc).dot(ax);
       nlo += s < lo + 0.1 * (hi - lo);
       nhi += s > hi - 0.1 * (hi - lo);
     }
-    if (nhi < nlo) { ax = -ax; std::swap(lo, hi); lo = -lo; hi = -hi; }
+    if (nhi < nlo) ax = -ax;
+  }
+  {
+    double lo = 1e300, hi = -1e300;
+    for (int i : lv) {
+      const double s = (P.row(i).transpose() - lvc).dot(ax);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
     apex = lvc + lo * ax;
     base = lvc + hi * ax;
   }

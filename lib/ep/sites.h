@@ -46,9 +46,9 @@ struct DurrerSiteParams {
 
 /// Default early sites in the spirit of Durrer et al., placed geometrically from the LV and RV
 /// endocardium node sets ("lv_endo", "rv_endo" triangles of `surfaces`; "base" optional):
-///  - LV axis: from the apex (the lv_endo node farthest from the base centroid, or the farthest
-///    along the principal axis if there is no base surface) to the base centroid; height
-///    h in [0, 1] from apex to base; angle theta about the axis, 0 toward the septum
+///  - LV axis: the principal axis of the lv_endo nodes, pointing toward the "base" surface's
+///    centroid (without a base surface: toward the wider end); height h in [0, 1] from the
+///    apex (lowest lv_endo projection) to the base (highest); angle theta about the axis, 0 toward the septum
 ///    (the direction from the LV axis to the rv_endo centroid), +90 deg anterior.
 ///  - "lv_septal" (theta 0, h 0.5), "lv_anterior_paraseptal" (theta +45 deg, h 0.65: high
 ///    anterior), "lv_posterior_paraseptal" (theta -45 deg, h 0.35: a third from the apex),

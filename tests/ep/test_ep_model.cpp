@@ -160,6 +160,34 @@ TEST(Monodomain, RefractorinessBlocksEarlyS2) {
   EXPECT_EQ(late, 2);
 }
 
+TEST(Monodomain, PacingAndScarBlock) {
+  const Cable c = cable(20, 0.2);
+  MonodomainParams p = model_units(EpScheme::strang, 0.1);
+  p.conductivity.r = 1.0;
+  const double apd = apd50_model_units(p.model);
+  const auto far = structured_index(c.bp.cells, c.bp.cells.x(), 0, 0);
+  EpRunSettings rs;
+  // Pacing at 2.5 APD: 3 pulses, 3 beats at the far end, each with the 0D APD (+-5%).
+  rs.stimuli = {Stimulus{"pace", c.left, 0, 2, 1.0, 2.5 * apd, 3}};
+  rs.duration_ms = 2 * 2.5 * apd + 1.5 * apd;
+  const auto r = MonodomainSolver(c.mesh, p).run(rs);
+  EXPECT_EQ(r.activation_count[far], 3);
+  EXPECT_NEAR(r.apd_ms[far], apd, 0.05 * apd);
+  // A non-conducting band (tet scale 0) across the cable at x in [9, 11] mm blocks the front.
+  p.conductivity.tet_scale.assign(c.mesh.tet_count(), 1.0);
+  for (Eigen::Index t = 0; t < c.mesh.tet_count(); ++t) {
+    double x = 0;
+    for (int a = 0; a < 4; ++a) x += c.mesh.points(c.mesh.tets(t, a), 0) / 4;
+    if (x > 9 && x < 11) p.conductivity.tet_scale[t] = 0;
+  }
+  rs.stimuli = {Stimulus{"s1", c.left, 0, 2, 1.0, 0, 1}};
+  rs.duration_ms = 40;
+  const auto b = MonodomainSolver(c.mesh, p).run(rs);
+  const auto mid = structured_index(c.bp.cells, 40, 0, 0);  // x = 8 mm
+  EXPECT_GT(b.activation_ms[mid], 0);
+  EXPECT_EQ(b.activation_count[far], 0);
+}
+
 TEST(Monodomain, StepAboveExplicitBoundRefused) {
   const Cable c = cable(5, 0.1);
   MonodomainParams p = model_units(EpScheme::rk4, 0.001);
