@@ -32,6 +32,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
