@@ -23,10 +23,13 @@
 #include <climits>
 #include <cmath>
 #include <cstring>
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <sys/mman.h>
 
 namespace proheart {
 namespace {
@@ -193,7 +196,6 @@ void build_case(int c, CaseTable& T) {
     for (std::size_t l = 0; l < loops.size(); ++l)
       if (comp[loop_owner[l]] == k) mine.push_back(static_cast<int>(l));
     if (mine.size() == 1) {
-      const auto& L = loops[mine[0]];
       triangulate_loop(loops[mine[0]], tris);
     } else if (mine.size() == 2) {
       const auto& A = loops[mine[0]];
@@ -235,19 +237,35 @@ const CaseTable& case_table() {
   return table;
 }
 
-/// Output rows written in place into the result matrix, grown geometrically with
-/// conservativeResize. Eigen reallocates through std::realloc, which for large blocks remaps pages
-/// instead of copying, so growing and the final shrink to size cost almost nothing.
-/// `room(k)` makes room for k more values and returns where to write them; `commit(k)` counts them.
+/// Asks the kernel for transparent huge pages on the 2 MB-aligned interior of a fresh buffer: the
+/// outputs are written once, front to back, and 4 KB page faults would otherwise cost more than
+/// the writing (measured on the benchmark machine).
+void advise_huge_pages(void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+/// Output rows written in place into the result matrix. It grows geometrically into a fresh
+/// (huge-page advised, untouched) matrix and copies what was written; the final shrink to size is
+/// a realloc that does not move. `room(k)` makes room for k more values and returns where to write
+/// them; `commit(k)` counts them.
 template <class Matrix>
 class GrowingRows {
  public:
   using T = typename Matrix::Scalar;
-  explicit GrowingRows(Matrix& m) : m_(m) { m_.resize(Eigen::Index{1} << 14, 3); }
+  GrowingRows(Matrix& m, Eigen::Index initial_rows) : m_(m) {
+    m_.resize(std::max<Eigen::Index>(initial_rows, 1024), 3);
+    advise_huge_pages(m_.data(), static_cast<std::size_t>(m_.size()) * sizeof(T));
+  }
   T* room(std::size_t k) {
-    if (count_ + k > static_cast<std::size_t>(m_.size())) {
-      m_.conservativeResize(2 * m_.rows() + static_cast<Eigen::Index>(k / 3 + 1), 3);
-    }
+    if (count_ + k > static_cast<std::size_t>(m_.size())) grow(k);
     return m_.data() + count_;
   }
   void commit(std::size_t k) { count_ += k; }
@@ -255,6 +273,13 @@ class GrowingRows {
   void finish() { m_.conservativeResize(static_cast<Eigen::Index>(count_ / 3), 3); }
 
  private:
+  void grow(std::size_t k) {
+    Matrix bigger;
+    bigger.resize(2 * m_.rows() + static_cast<Eigen::Index>(k / 3 + 1), 3);
+    advise_huge_pages(bigger.data(), static_cast<std::size_t>(bigger.size()) * sizeof(T));
+    if (count_) std::memcpy(bigger.data(), m_.data(), count_ * sizeof(T));
+    m_.swap(bigger);
+  }
   Matrix& m_;
   std::size_t count_ = 0;
 };
@@ -306,8 +331,11 @@ TriMesh mc_kernel(const Image3<T>& img, Inside inside, Frac frac) {
   std::vector<std::int32_t> ye[2] = {std::vector<std::int32_t>(S, -1), std::vector<std::int32_t>(S, -1)};
   std::vector<std::int32_t> ze(S, -1);
 
-  GrowingRows<Points> verts(mesh.V);
-  GrowingRows<Triangles> tris(mesh.F);
+  // First guess of the output size: a few crossings per voxel of the bounding box's faces.
+  const Eigen::Index guess = 2 * (static_cast<Eigen::Index>(nx) * ny + static_cast<Eigen::Index>(ny) * nz +
+                                  static_cast<Eigen::Index>(nz) * nx);
+  GrowingRows<Points> verts(mesh.V, guess);
+  GrowingRows<Triangles> tris(mesh.F, 2 * guess);
   VertexSink sink(verts, img.affine());
   const bool flip = img.affine().template block<3, 3>(0, 0).determinant() < 0;
 

@@ -248,6 +248,22 @@ TEST(MarchingCubes, EmptyAndFullAndBorderTouching) {
   EXPECT_EQ(marching_cubes(empty, 0.0).face_count(), 0);
 }
 
+TEST(MarchingCubes, OtherVoxelTypesGiveTheSameSurfaceAsFloat) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> d(-300, 300);
+  Image3<std::int16_t> img(Vec3i(7, 6, 5), Vec3(0.8, 0.9, 1.7));
+  for (std::size_t n = 0; n < img.size(); ++n) img[n] = static_cast<std::int16_t>(d(rng));
+  Image3<float> f = img.like<float>();
+  for (std::size_t n = 0; n < img.size(); ++n) f[n] = img[n];
+  const TriMesh a = marching_cubes_of(img, 12.5), b = marching_cubes(f, 12.5);
+  EXPECT_GT(a.face_count(), 0);
+  EXPECT_EQ(a.F, b.F);
+  EXPECT_LT((a.V - b.V).cwiseAbs().maxCoeff(), 1e-12);
+  Mask3 m = img.like<std::uint8_t>();
+  for (std::size_t n = 0; n < img.size(); ++n) m[n] = img[n] > 0 ? 7 : 0;  // any nonzero is inside
+  EXPECT_EQ(marching_cubes(m).F, marching_cubes_of(img, 0.0).F);
+}
+
 TEST(MarchingCubes, NaNNextToTheSurfaceIsAnInputError) {
   Image3<float> img(Vec3i(4, 4, 4), Vec3(1, 1, 1), 0.f);
   img(1, 1, 1) = 1.f;
