@@ -1,0 +1,127 @@
+// image-threshold: a binary mask (uint8, 0/1) from a 3D image, by a fixed threshold, a range of
+// values or Otsu's automatic threshold; optionally only the largest connected component and with
+// its holes filled. The mask is written on the input's grid (same dims and affine), so it
+// overlays the image in ParaView and 3D Slicer.
+//
+// Sample runs:
+//   image-threshold heart.nii.gz mask.nii.gz --otsu
+//   image-threshold heart.nii.gz mask.nii.gz --value 150 --keep-largest --fill-holes
+//   image-threshold labels.nii.gz lv.nii.gz --range 2 2
+//   image-threshold ct.nii.gz body.nii.gz --otsu --bins 512 --keep-largest --connectivity 6
+//
+// Prints one line: the method and threshold, the voxels in the image and in the mask, and what
+// the component steps did. Exit status: 0 done, 2 bad input (unreadable image, no or several
+// methods, lo > hi, an image with one value for Otsu, output = input); no output is left then.
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "image/components.h"
+#include "image/image_io.h"
+#include "image/threshold.h"
+#include "tool_main.h"
+
+namespace fs = std::filesystem;
+using namespace proheart;
+
+namespace {
+
+struct Options {
+  std::string in, out;
+  std::vector<double> value, range;
+  bool otsu = false;
+  int bins = 256;
+  bool keep_largest = false, fill = false;
+  int connectivity = 26;
+};
+
+/// Thresholds an image of voxel type T; returns the mask and describes the method in `how`.
+template <class T>
+Mask3 threshold(const Image3<T>& img, const Options& o, std::ostringstream& how) {
+  if (o.otsu) {
+    OtsuParams p;
+    p.bins = o.bins;
+    OtsuResult r = threshold_otsu(img, p);
+    how << "otsu threshold " << r.threshold << " (separability " << r.separability << ")";
+    return std::move(r.mask);
+  }
+  if (!o.range.empty()) {
+    how << "range [" << o.range[0] << ", " << o.range[1] << "]";
+    return threshold_range(img, o.range[0], o.range[1]);
+  }
+  how << "threshold >= " << o.value[0];
+  return threshold_value(img, o.value[0]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Binary mask (0/1, uint8) of a 3D image by threshold, range or Otsu; optionally the "
+               "largest component with holes filled",
+               "image-threshold"};
+  Options o;
+  app.add_option("input", o.in, "Input 3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
+  app.add_option("output", o.out, "Output mask (uint8 0/1, same grid; format from the extension)")->required();
+  auto* value = app.add_option("--value", o.value, "Mask = voxels >= T")->expected(1);
+  auto* range = app.add_option("--range", o.range, "Mask = voxels with LO <= value <= HI")->expected(2);
+  auto* otsu = app.add_flag("--otsu", o.otsu, "Mask = voxels >= Otsu's threshold");
+  value->excludes(range)->excludes(otsu);
+  range->excludes(otsu);
+  app.add_option("--bins", o.bins, "Histogram bins for --otsu (integer images with a smaller range use one bin per value)")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1 << 20));
+  app.add_flag("--keep-largest", o.keep_largest, "Keep only the largest connected component");
+  app.add_flag("--fill-holes", o.fill, "Fill background regions not connected to the grid border");
+  app.add_option("--connectivity", o.connectivity,
+                 "Foreground connectivity for --keep-largest and --fill-holes (the background uses the "
+                 "complementary one: 26 <-> 6, 18 -> 6)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({6, 18, 26}));
+
+  return tool_main(app, argc, argv, [&] {
+    PROHEART_REQUIRE(o.value.size() + o.range.size() / 2 + (o.otsu ? 1 : 0) == 1, "",
+                     "--value/--range/--otsu", "give exactly one of --value T, --range LO HI, --otsu");
+    require_not_an_input(o.out, {o.in});
+    PROHEART_DEBUG("image-threshold: input " << o.in << ", output " << o.out << ", method "
+                                             << (o.otsu ? "otsu" : !o.range.empty() ? "range" : "value")
+                                             << ", bins " << o.bins << ", keep-largest " << o.keep_largest
+                                             << ", fill-holes " << o.fill << ", connectivity " << o.connectivity);
+    const ImageInfo info = read_image_info(o.in);
+    std::ostringstream how;
+    Mask3 mask;
+    const bool integer = info.stored_type == VoxelType::u8 || info.stored_type == VoxelType::i16 ||
+                         info.stored_type == VoxelType::u16 || info.stored_type == VoxelType::i32;
+    try {
+      if (integer)
+        mask = threshold(read_image<std::int32_t>(o.in), o, how);
+      else
+        mask = threshold(read_image<double>(o.in), o, how);
+    } catch (const InputError& e) {
+      // Name the file for errors of the operation itself (the readers already name theirs).
+      if (!e.file().empty()) throw;
+      throw InputError(o.in, "", e.what());  // e.what() already starts with the field
+    }
+    const std::size_t thresholded = count_nonzero(mask);
+    std::ostringstream post;
+    if (o.keep_largest) {
+      const Components c = connected_components(mask, o.connectivity);
+      mask = keep_largest_component(mask, o.connectivity);
+      post << ", largest of " << c.count << " components (" << o.connectivity << "-connected)";
+    }
+    if (o.fill) {
+      const std::size_t before = count_nonzero(mask);
+      mask = fill_holes(mask, o.connectivity);
+      post << ", " << count_nonzero(mask) - before << " hole voxels filled";
+    }
+    write_image(mask, o.out);
+    std::cout << "image-threshold: " << how.str() << ": " << thresholded << " of " << mask.size()
+              << " voxels" << post.str() << " -> " << count_nonzero(mask) << " voxels in " << o.out << '\n';
+    return 0;
+  });
+}
