@@ -330,12 +330,11 @@ double Phantom::G_inverse(double zp, double f) const {
   return z1 + (-2 * a0) / (a1 + std::sqrt(disc));
 }
 
-bool Phantom::ray_ellipsoid(double theta, double z, double ax, double ay, double cz, double& q0,
-                            double& q1) const {
+bool Phantom::ray_ellipsoid(double cs, double sn, double z, double ax, double ay, double cz,
+                            double& q0, double& q1) const {
   const double xr = p_.rv_center_x_mm, dz = (z - p_.rv_center_z_mm) / cz;
   const double k = 1 - dz * dz;
   if (k <= 0) return false;
-  const double cs = std::cos(theta), sn = std::sin(theta);
   const double al = cs * cs / (ax * ax) + sn * sn / (ay * ay);
   const double be = cs * xr / (ax * ax);
   const double ga = xr * xr / (ax * ax) - k;
@@ -350,27 +349,36 @@ bool Phantom::ray_ellipsoid(double theta, double z, double ax, double ay, double
 }
 
 bool Phantom::ray_endo_raw(double theta, double z, double& q0, double& q1) const {
-  return ray_ellipsoid(theta, z, p_.rv_radius_x_mm, p_.rv_radius_y_mm, p_.rv_half_length_mm, q0, q1);
+  return ray_ellipsoid(std::cos(theta), std::sin(theta), z, p_.rv_radius_x_mm, p_.rv_radius_y_mm,
+                       p_.rv_half_length_mm, q0, q1);
 }
 bool Phantom::ray_epi_raw(double theta, double z, double& q0, double& q1) const {
   const double t = p_.rv_wall_mm;
-  return ray_ellipsoid(theta, z, p_.rv_radius_x_mm + t, p_.rv_radius_y_mm + t,
+  return ray_ellipsoid(std::cos(theta), std::sin(theta), z, p_.rv_radius_x_mm + t, p_.rv_radius_y_mm + t,
                        p_.rv_half_length_mm + t, q0, q1);
 }
 
 RayIntervals Phantom::ray(double theta, double z) const {
+  return ray_cs(std::cos(theta), std::sin(theta), z, true);
+}
+
+RayIntervals Phantom::ray_cs(double cs, double sn, double z, bool with_outer) const {
   RayIntervals r;
   r.q_lv_endo = a_ * a_ * std::max(0.0, 1 - z * z / (c_ * c_));
   r.q_lv_epi = A_ * A_ * std::max(0.0, 1 - z * z / (C_ * C_));
   double q0, q1;
-  if (ray_endo_raw(theta, z, q0, q1)) {
+  if (ray_ellipsoid(cs, sn, z, p_.rv_radius_x_mm, p_.rv_radius_y_mm, p_.rv_half_length_mm, q0, q1)) {
     r.q_rv_in = std::max(r.q_lv_epi, q0);
     r.q_rv_out = q1;
     r.rv_cavity = r.q_rv_out > r.q_rv_in;
   }
   if (!r.rv_cavity) r.q_rv_in = r.q_rv_out = r.q_lv_epi;
   r.q_outer = r.q_lv_epi;
-  if (ray_epi_raw(theta, z, q0, q1)) r.q_outer = std::max(r.q_outer, q1);
+  if (with_outer) {
+    const double t = p_.rv_wall_mm;
+    if (ray_ellipsoid(cs, sn, z, p_.rv_radius_x_mm + t, p_.rv_radius_y_mm + t, p_.rv_half_length_mm + t, q0, q1))
+      r.q_outer = std::max(r.q_outer, q1);
+  }
   return r;
 }
 
@@ -413,24 +421,32 @@ double Phantom::rotation_deg(double z, double t) const {
 Vec3 Phantom::forward_local(const Vec3& X, double t) const {
   const double f = activation(t);
   const double q = X.x() * X.x() + X.y() * X.y();
-  const double th = std::atan2(X.y(), X.x());
+  const double r = std::sqrt(q);
+  const double cs = r > 0 ? X.x() / r : 1, sn = r > 0 ? X.y() / r : 0;
   const double z = X.z();
   const double g = g_slope(z, f);
-  const double qp = F(q, ray(th, z), f, g);
-  const double thp = th - rotation_deg(z, t) * kDeg;
+  const double qp = F(q, ray_cs(cs, sn, z, false), f, g);
+  // theta' = theta - psi: rotate the unit direction by -psi.
+  const double psi = rotation_deg(z, t) * kDeg;
+  const double cp = std::cos(psi), sp = std::sin(psi);
   const double rp = std::sqrt(std::max(0.0, qp));
-  return Vec3(rp * std::cos(thp), rp * std::sin(thp), G(z, f));
+  return Vec3(rp * (cs * cp + sn * sp), rp * (sn * cp - cs * sp), G(z, f));
 }
 
 Vec3 Phantom::inverse_local(const Vec3& x, double t) const {
   const double f = activation(t);
   const double z = G_inverse(x.z(), f);
   const double qp = x.x() * x.x() + x.y() * x.y();
-  const double th = std::atan2(x.y(), x.x()) + rotation_deg(z, t) * kDeg;
+  const double rp = std::sqrt(qp);
+  const double c1 = rp > 0 ? x.x() / rp : 1, s1 = rp > 0 ? x.y() / rp : 0;
+  // theta = theta' + psi.
+  const double psi = rotation_deg(z, t) * kDeg;
+  const double cp = std::cos(psi), sp = std::sin(psi);
+  const double cs = c1 * cp - s1 * sp, sn = s1 * cp + c1 * sp;
   const double g = g_slope(z, f);
-  const double q = F_inverse(qp, ray(th, z), f, g);
+  const double q = F_inverse(qp, ray_cs(cs, sn, z, false), f, g);
   const double r = std::sqrt(std::max(0.0, q));
-  return Vec3(r * std::cos(th), r * std::sin(th), z);
+  return Vec3(r * cs, r * sn, z);
 }
 
 Vec3 Phantom::forward(const Vec3& X, double t) const { return to_world(forward_local(to_local(X), t)); }
@@ -452,7 +468,8 @@ double Phantom::jacobian_determinant(const Vec3& Xw, double t) const {
   const double f = activation(t);
   const double g = g_slope(X.z(), f);
   const double q = X.x() * X.x() + X.y() * X.y();
-  return g * dF_dq(q, ray(std::atan2(X.y(), X.x()), X.z()), f, g);
+  const double r = std::sqrt(q);
+  return g * dF_dq(q, ray_cs(r > 0 ? X.x() / r : 1, r > 0 ? X.y() / r : 0, X.z(), false), f, g);
 }
 
 Vec3 Phantom::apex_endo(double t) const { return to_world(Vec3(0, 0, G(-c_, activation(t)))); }

@@ -212,10 +212,12 @@ class Phantom {
   bool ray_epi_raw(double theta, double z, double& q0, double& q1) const;
 
  private:
-  // Ray from the axis at (theta, z) against the ellipsoid with semi-axes (ax, ay, cz) centred
+  // Ray from the axis at (cos theta, sin theta, z) against the ellipsoid with semi-axes (ax, ay, cz) centred
   // at (xr, 0, zr): the interval of rho^2 inside (false if none).
-  bool ray_ellipsoid(double theta, double z, double ax, double ay, double cz, double& q0,
+  bool ray_ellipsoid(double cs, double sn, double z, double ax, double ay, double cz, double& q0,
                      double& q1) const;
+  // ray() from the direction's cosine and sine; q_outer only if with_outer.
+  RayIntervals ray_cs(double cs, double sn, double z, bool with_outer) const;
   double rv_volume_quadrature(bool epi, double tol) const;
 
   PhantomParams p_;

@@ -346,14 +346,14 @@ TriangleDistance::TriangleDistance(const TriMesh& mesh, double cell_mm) : mesh_(
   const BBox3 box = bounding_box(mesh.V);
   const Vec3 size = box.size().cwiseMax(1e-6);
   if (cell_mm <= 0) {
-    // About 2 triangles per cell on a surface: cell ~ sqrt(area per triangle * 2).
     double area = 0;
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
       const Vec3 a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
       area += 0.5 * (b - a).cross(c - a).norm();
     }
-    cell_mm = std::max(1e-3, 2 * std::sqrt(area / static_cast<double>(mesh.F.rows())));
-    cell_mm = std::max(cell_mm, size.maxCoeff() / 256);
+    // Cells of a few triangle sizes: few rings to search for points far from the surface.
+    cell_mm = std::max(1e-3, 6 * std::sqrt(area / static_cast<double>(mesh.F.rows())));
+    cell_mm = std::max(cell_mm, size.maxCoeff() / 128);
   }
   cell_ = cell_mm;
   origin_ = box.lo;

@@ -3,7 +3,7 @@
 
 #include <cmath>
 #include <fstream>
-#include <map>
+#include <unordered_map>
 #include <numbers>
 #include <random>
 
@@ -30,16 +30,18 @@ double signed_volume_ml(const TriMesh& m) {
 
 // Every directed edge appears once and its reverse once: closed, manifold, consistently oriented.
 bool closed_and_consistent(const TriMesh& m, std::string* why) {
-  std::map<std::pair<int, int>, int> directed;
+  std::unordered_map<std::uint64_t, int> directed;
+  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b); };
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) ++directed[{m.F(f, k), m.F(f, (k + 1) % 3)}];
+    for (int k = 0; k < 3; ++k) ++directed[key(m.F(f, k), m.F(f, (k + 1) % 3))];
   for (const auto& [e, n] : directed) {
     if (n != 1) {
       *why = "directed edge used " + std::to_string(n) + " times";
       return false;
     }
-    if (!directed.count({e.second, e.first})) {
-      *why = "boundary edge " + std::to_string(e.first) + "-" + std::to_string(e.second);
+    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+    if (!directed.count(key(b, a))) {
+      *why = "boundary edge " + std::to_string(a) + "-" + std::to_string(b);
       return false;
     }
   }
@@ -57,7 +59,7 @@ PhantomParams oblique_params() {
 TEST(PhantomSurfaces, ClosedOutwardAndVolumes) {
   Phantom ph(oblique_params());
   for (double t : {0.0, ph.es_time_ms(), 650.0}) {
-    const PhantomSurfaces s = phantom_surfaces(ph, t);
+    const PhantomSurfaces s = phantom_surfaces(ph, t, {1.0});
     std::string why;
     const TriMesh lv = phantom_cavity_surface(s, false), rv = phantom_cavity_surface(s, true);
     const TriMesh myo = phantom_myocardium_surface(s);
@@ -138,9 +140,12 @@ TEST(PhantomSurfaces, DistanceToBoundary) {
   EXPECT_LT(worst, 0.01);
 }
 
-// Label voxel counts converge to the analytic volumes as the voxels shrink.
+// Label voxel counts converge to the analytic volumes as the voxels shrink. The phantom is
+// placed obliquely: on an axis-aligned grid whose voxel centres fall exactly on the base plane, the
+// centres on the plane count as inside and bias the count by half a voxel layer (a property of
+// centre sampling, not of the phantom).
 TEST(PhantomRender, LabelVolumesConverge) {
-  Phantom ph;
+  Phantom ph(oblique_params());
   const double es = ph.es_time_ms();
   double prev_err[2] = {1e9, 1e9};
   for (double h : {2.0, 1.0, 0.5}) {
@@ -155,8 +160,8 @@ TEST(PhantomRender, LabelVolumesConverge) {
       const double el = std::abs(vl / ph.lv_volume_ml(t) - 1), er = std::abs(vr / ph.rv_volume_ml(t) - 1);
       std::printf("voxel %.2f mm t=%3.0f: LV %.3f mL (rel err %.2e), RV %.3f mL (rel err %.2e)\n", h, t, vl, el, vr, er);
       if (h == 0.5) {
-        EXPECT_LT(el, 0.01);
-        EXPECT_LT(er, 0.01);
+        EXPECT_LT(el, 0.005);
+        EXPECT_LT(er, 0.005);
       }
       if (which == 0) {
         EXPECT_LT(std::max(el, er), 2 * prev_err[0] + 1e-3) << "no convergence";
@@ -174,7 +179,7 @@ TEST(PhantomRender, LabelVolumesConverge) {
 // Partial volume: the mean intensity of a supersampled labels-valued image equals the exact
 // fraction volumes: with intensities (0 except LV blood = 1), sum * voxel volume -> LV volume.
 TEST(PhantomRender, PartialVolumeIsAccurate) {
-  Phantom ph;
+  Phantom ph(oblique_params());
   PhantomRenderParams rp = default_render_params(PhantomModality::mri);
   rp.psf_sigma_mm = 0;
   rp.snr = 0;

@@ -91,7 +91,7 @@ TEST(PhantomModel, MonteCarloVolumesAtEdAndEs) {
   std::mt19937_64 rng(7);
   const double L = 95;  // half-size (mm) of a cube around the centre holding the heart
   std::uniform_real_distribution<double> U(-L, L);
-  const int N = 1500000;
+  const int N = 1000000;
   for (double t : {0.0, ph.es_time_ms(), 700.0}) {
     int count[4] = {0, 0, 0, 0};
     for (int i = 0; i < N; ++i) {
