@@ -15,6 +15,12 @@
 // and the qform (codes 1, scanner), the qform being the nearest rotation-and-scale form when the
 // affine has shear. scl_slope/scl_inter are applied when the slope is nonzero and not (1, 0).
 //
+// NIfTI-1 stores the affine in float32 (srow), NIfTI-2 in float64; MetaImage and HDF5 keep
+// doubles (MetaImage printed with 17 digits). The HDF5 layout is /image/data shaped (nz, ny, nx)
+// or (frames, nz, ny, nx), row-major (h5py: data[k, j, i]), with attributes affine (16 float64,
+// the 4x4 row by row), dims [nx, ny, nz], kind and world on /image, and /image/times_ms (float64,
+// ms) for sequences.
+//
 // Voxel conversion to the requested T rounds to the nearest value for integer T and throws
 // InputError (field "datatype") if a value does not fit T. Non-finite voxels (NaN, +-Inf) are set
 // to 0 with one warning that gives their count and the (i, j, k[, frame]) index of the first one.
