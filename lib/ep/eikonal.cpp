@@ -124,7 +124,10 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
     }
   }
   EikonalResult R;
-  const double rel = 1e-12;
+  // Re-push a node only for an improvement above 1e-6 ms (+ 1e-9 relative): the anisotropic
+  // local solver is not causal, so without it a node is corrected again and again by amounts
+  // far below any meaningful accuracy.
+  const double abs_tol = 1e-6, rel = 1e-9;
   while (!heap.empty()) {
     const auto [tv, v] = heap.top();
     heap.pop();
@@ -169,7 +172,7 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
           ids[2] = others[1];
           eval(ids, 3);
         }
-        if (best < T[x] * (1 - rel) || (std::isinf(T[x]) && std::isfinite(best))) {
+        if (best < T[x] - abs_tol - rel * best || (std::isinf(T[x]) && std::isfinite(best))) {
           T[x] = best;
           heap.emplace(best, x);
         }

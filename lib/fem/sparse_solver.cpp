@@ -18,7 +18,10 @@ SparseSpdSolver::SparseSpdSolver(const SparseMatrix& A, Backend backend, const s
   PROHEART_ASSERT(A.rows() == A.cols(), "square matrix expected");
   if (backend != Backend::simplicial_ldlt) {
     auto c = std::make_unique<Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower>>();
-    c->setMode(Eigen::CholmodSupernodalLLt);  // LL^T: refuses indefinite matrices
+    // Simplicial LL^T: refuses indefinite matrices, and for the sizes of proheart's meshes
+    // (<= ~1e5 nodes) it avoids the supernodal path's BLAS and OpenMP threads, which spin and
+    // slow every solve down on a loaded 2-core machine.
+    c->setMode(Eigen::CholmodSimplicialLLt);
     c->compute(A);
     if (c->info() == Eigen::Success) {
       impl_->cholmod = std::move(c);

@@ -1,0 +1,260 @@
+// Eikonal activation against exact travel times (planar fronts are exact for the P1 local
+// solver; point sources converge), blocked tissue, the eikonal map against Aliev-Panfilov's,
+// and the Durrer-like early sites on a synthetic LV/RV geometry.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.h"
+#include "ep/cv_calibration.h"
+#include "ep/eikonal.h"
+#include "ep/monodomain.h"
+#include "ep/sites.h"
+#include "tetmesh/structured.h"
+
+namespace proheart {
+namespace {
+
+TetMesh box(const Vec3& size, double h) { return structured_box(Vec3::Zero(), size, h); }
+
+Points fibres_of(const TetMesh& m, const Vec3& f) {
+  Points F(m.tet_count(), 3);
+  for (Eigen::Index t = 0; t < m.tet_count(); ++t) F.row(t) = f.normalized().transpose();
+  return F;
+}
+
+std::vector<int> face_x0(const TetMesh& m) {
+  std::vector<int> v;
+  for (Eigen::Index i = 0; i < m.point_count(); ++i)
+    if (m.points(i, 0) < 1e-9) v.push_back(static_cast<int>(i));
+  return v;
+}
+
+TEST(Eikonal, PlanarFrontsAreExactIsotropicAndAnisotropic) {
+  const TetMesh m = box(Vec3(10, 6, 4), 0.5);
+  EikonalParams p;
+  p.cv_mm_per_ms = 0.5;
+  p.sources = {{face_x0(m), 3.0}};
+  auto R = eikonal_activation(m, p);
+  double err = 0;
+  for (Eigen::Index i = 0; i < m.point_count(); ++i) err = std::max(err, std::abs(R.activation_ms[i] - (3.0 + m.points(i, 0) / 0.5)));
+  EXPECT_LT(err, 1e-9);
+  // Fibres at 30 deg in the xy-plane: the plane front normal to x moves at cv sqrt(r + (1-r) cos^2).
+  p.r = 0.25;
+  const Vec3 f(std::cos(M_PI / 6), std::sin(M_PI / 6), 0);
+  p.fibres = fibres_of(m, f);
+  R = eikonal_activation(m, p);
+  // The eikonal sqrt(grad T^T V grad T) = 1 with grad T = e_x / v gives v = sqrt(e_x^T V e_x)
+  // = cv sqrt(r + (1 - r) f_x^2).
+  const double v = 0.5 * std::sqrt(0.25 + 0.75 * f.x() * f.x());
+  // Characteristics run along V e_x, tilted toward the fibre: only nodes whose ray starts on
+  // the source face (y - x tan(tilt) >= 0) have the planar time.
+  const double tilt = 0.75 * f.x() * f.y() / (0.25 + 0.75 * f.x() * f.x());
+  err = 0;
+  int checked = 0;
+  for (Eigen::Index i = 0; i < m.point_count(); ++i)
+    if (m.points(i, 1) - m.points(i, 0) * tilt >= -1e-9) {
+      err = std::max(err, std::abs(R.activation_ms[i] - (3.0 + m.points(i, 0) / v)));
+      ++checked;
+    }
+  std::printf("  anisotropic planar front: max error %.2e ms over %d nodes\n", err, checked);
+  EXPECT_GT(checked, m.point_count() / 4);
+  EXPECT_LT(err, 1e-6);
+}
+
+TEST(Eikonal, PointSourceConvergesToMetricDistance) {
+  const double cv = 0.6, r = 0.25;
+  double prev = 1e9;
+  for (double h : {1.0, 0.5, 0.25}) {
+    const TetMesh m = box(Vec3(12, 12, 6), h);
+    EikonalParams p;
+    p.cv_mm_per_ms = cv;
+    p.r = r;
+    p.fibres = fibres_of(m, Vec3(1, 0, 0));
+    const Vec3 c(6, 6, 3);
+    auto exact = [&](const Vec3& d) { return std::sqrt(d.x() * d.x() + (d.y() * d.y() + d.z() * d.z()) / r) / cv; };
+    // Standard FMM start: the nodes within 1.5 mm of the point get their exact times (the
+    // first-order error of a point start would otherwise dominate).
+    for (Eigen::Index i = 0; i < m.point_count(); ++i) {
+      const Vec3 d = m.points.row(i).transpose() - c;
+      if (d.norm() <= 1.5 + 1e-9) p.sources.push_back({{static_cast<int>(i)}, exact(d)});
+    }
+    const auto R = eikonal_activation(m, p);
+    double e = 0;
+    int n = 0;
+    for (Eigen::Index i = 0; i < m.point_count(); ++i) {
+      const Vec3 d = m.points.row(i).transpose() - c;
+      if (d.norm() < 3) continue;
+      e += std::abs(R.activation_ms[i] - exact(d)) / exact(d);
+      ++n;
+    }
+    e /= n;
+    std::printf("  point source, h %.2f: mean relative error %.4f (%ld local solves, %.1f ms)\n", h, e, R.updates, R.wall_ms);
+    EXPECT_LT(e, prev);
+    prev = e;
+  }
+  EXPECT_LT(prev, 0.03);
+}
+
+TEST(Eikonal, BlockedTissueAndBadInput) {
+  const TetMesh m = box(Vec3(10, 4, 2), 0.5);
+  EikonalParams p;
+  p.sources = {{face_x0(m), 0.0}};
+  // A full wall of zero conductivity at x in [4, 5]: everything beyond stays unreached (-1).
+  p.tet_scale.assign(m.tet_count(), 1.0);
+  for (int t : tets_in_sphere(m, Vec3(4.5, 2, 1), 100)) {
+    Vec3 g = Vec3::Zero();
+    for (int a = 0; a < 4; ++a) g += m.points.row(m.tets(t, a)).transpose() / 4;
+    if (g.x() > 4 && g.x() < 5) p.tet_scale[t] = 0;
+  }
+  const auto R = eikonal_activation(m, p);
+  for (Eigen::Index i = 0; i < m.point_count(); ++i) {
+    if (m.points(i, 0) > 5.01) {
+      EXPECT_EQ(R.activation_ms[i], -1.0);
+    }
+    if (m.points(i, 0) < 3.99) {
+      EXPECT_NEAR(R.activation_ms[i], m.points(i, 0) / p.cv_mm_per_ms, 1e-9);
+    }
+  }
+  p.fibres = fibres_of(m, Vec3(1, 0, 0));
+  p.fibres.row(3).setZero();
+  try {
+    eikonal_activation(m, p, "heart.h5");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "fibres[3]");
+  }
+  p.fibres.resize(0, 3);
+  p.sources = {{{static_cast<int>(m.point_count())}, 0.0}};
+  EXPECT_THROW(eikonal_activation(m, p), InputError);
+}
+
+TEST(Eikonal, AgreesWithAlievPanfilovOnASlab) {
+  // Slab 20 x 20 x 0.5 mm, fibres along x, corner stimulus. The eikonal gets the velocities the
+  // monodomain model has on a cable of the same h and dt (the planar speeds); the residual is
+  // the curvature and stimulus effects the eikonal ignores.
+  const double h = 0.25;
+  StructuredBoxParams bp;
+  bp.cells = Vec3i(80, 80, 2);
+  bp.spacing = Vec3(h, h, h);
+  const TetMesh m = structured_box(bp);
+  MonodomainParams mp;
+  mp.units.ms_per_unit = 2.4;
+  mp.scheme = EpScheme::strang;
+  mp.dt_ms = 0.1;
+  mp.conductivity.d0 = d0_for_front_speed(mp.model, 0.6, 2.4);
+  mp.conductivity.r = 0.25;
+  CableParams cp;
+  cp.h = h;
+  cp.ep = mp;
+  const double along = measure_cable_cv(cp).cv_mm_per_ms;
+  mp.conductivity.fibres = fibres_of(m, Vec3(1, 0, 0));
+  const MonodomainSolver solver(m, mp, "slab");
+  Stimulus s;
+  s.nodes = nodes_in_sphere(m.points, Vec3(0, 0, 0), 1.5);
+  s.duration_ms = 4.8;
+  EpRunSettings rs;
+  rs.duration_ms = 100;
+  rs.stimuli = {s};
+  const auto ap = solver.run(rs);
+  EikonalParams ep;
+  ep.cv_mm_per_ms = along;
+  ep.r = 0.25;
+  ep.fibres = mp.conductivity.fibres;
+  // Start the eikonal from the AP activation of the stimulated nodes.
+  for (int v : s.nodes) ep.sources.push_back({{v}, ap.activation_ms[v]});
+  const auto ek = eikonal_activation(m, ep);
+  long n = 0;
+  const double rms = rms_difference_ms(ap.activation_ms, ek.activation_ms, &n);
+  double tmax = 0;
+  for (double t : ap.activation_ms) tmax = std::max(tmax, t);
+  std::printf("  slab: AP total activation %.1f ms, eikonal (cv %.3f) vs AP RMS %.2f ms over %ld nodes; eikonal %.1f ms, AP %.0f ms\n",
+              tmax, along, rms, n, ek.wall_ms, ap.wall_ms);
+  EXPECT_EQ(n, m.point_count());
+  EXPECT_LT(rms, 0.05 * tmax);
+}
+
+// A thick cylinder standing in for the LV (inner face = lv_endo), an RV patch on its +x side
+// (outer face, |theta| < 60 deg), base at the top (z = 60).
+struct Ventricles {
+  TetMesh mesh;
+  std::map<std::string, Triangles> surfaces;
+};
+
+Ventricles ventricles() {
+  StructuredBoxParams bp;
+  bp.cells = Vec3i(3, 48, 20);
+  bp.spacing = Vec3(10.0 / 3, 2 * M_PI / 48, 3.0);
+  bp.origin = Vec3(20, -M_PI, 0);
+  Ventricles v;
+  v.mesh = structured_box(bp);
+  for (Eigen::Index i = 0; i < v.mesh.point_count(); ++i) {
+    const double r = v.mesh.points(i, 0), th = v.mesh.points(i, 1), z = v.mesh.points(i, 2);
+    v.mesh.points.row(i) << r * std::cos(th), r * std::sin(th), z;
+  }
+  auto face = [&](int i, bool keep(double)) {
+    std::vector<Eigen::Vector3i> tris;
+    for (int k = 0; k < bp.cells.z(); ++k)
+      for (int j = 0; j < bp.cells.y(); ++j) {
+        const double th = -M_PI + (j + 0.5) * bp.spacing.y();
+        if (!keep(th)) continue;
+        const int a = structured_index(bp.cells, i, j, k), b = structured_index(bp.cells, i, j + 1, k),
+                  c = structured_index(bp.cells, i, j + 1, k + 1), d = structured_index(bp.cells, i, j, k + 1);
+        tris.emplace_back(a, b, c);
+        tris.emplace_back(a, c, d);
+      }
+    Triangles T(tris.size(), 3);
+    for (std::size_t f = 0; f < tris.size(); ++f) T.row(f) = tris[f].transpose();
+    return T;
+  };
+  v.surfaces["lv_endo"] = face(0, [](double) { return true; });
+  v.surfaces["rv_endo"] = face(3, [](double th) { return std::abs(th) < M_PI / 3; });
+  std::vector<Eigen::Vector3i> top;
+  for (int j = 0; j < bp.cells.y(); ++j)
+    for (int i = 0; i < bp.cells.x(); ++i)
+      top.emplace_back(structured_index(bp.cells, i, j, 20), structured_index(bp.cells, i + 1, j, 20),
+                       structured_index(bp.cells, i + 1, j + 1, 20));
+  Triangles T(top.size(), 3);
+  for (std::size_t f = 0; f < top.size(); ++f) T.row(f) = top[f].transpose();
+  v.surfaces["base"] = T;
+  return v;
+}
+
+TEST(DurrerSites, PlacedFromAnatomy) {
+  const Ventricles v = ventricles();
+  const auto sites = durrer_sites(v.mesh, v.surfaces);
+  ASSERT_EQ(sites.size(), 4u);
+  auto angle = [](const Vec3& c) { return std::atan2(c.y(), c.x()) * 180 / M_PI; };
+  std::map<std::string, ActivationSite> by;
+  for (const auto& s : sites) {
+    by[s.stimulus.name] = s;
+    std::printf("  %-24s side %s centre (%.1f, %.1f, %.1f) theta %.0f deg, %zu nodes\n", s.stimulus.name.c_str(),
+                s.side.c_str(), s.center.x(), s.center.y(), s.center.z(), angle(s.center), s.stimulus.nodes.size());
+    EXPECT_FALSE(s.stimulus.nodes.empty());
+    for (int i : s.stimulus.nodes) EXPECT_LE((v.mesh.points.row(i).transpose() - s.center).norm(), 6.0 + 1e-9);
+  }
+  // Septum toward the RV (+x), anterior = +y (RAS), heights from the apex (z = 0) to the base (z = 60).
+  EXPECT_NEAR(angle(by["lv_septal"].center), 0, 8);
+  EXPECT_NEAR(by["lv_septal"].center.z(), 30, 3.1);
+  EXPECT_NEAR(angle(by["lv_anterior_paraseptal"].center), 45, 8);
+  EXPECT_NEAR(by["lv_anterior_paraseptal"].center.z(), 39, 3.1);
+  EXPECT_NEAR(angle(by["lv_posterior_paraseptal"].center), -45, 8);
+  EXPECT_NEAR(by["lv_posterior_paraseptal"].center.z(), 21, 3.1);
+  EXPECT_EQ(by["rv_anterior"].side, "rv");
+  EXPECT_GT(angle(by["rv_anterior"].center), 30);
+  EXPECT_NEAR(std::hypot(by["rv_anterior"].center.x(), by["rv_anterior"].center.y()), 30, 1e-6);
+  auto no_rv = v.surfaces;
+  no_rv.erase("rv_endo");
+  try {
+    durrer_sites(v.mesh, no_rv, {}, "heart.h5");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "surfaces/rv_endo");
+    EXPECT_EQ(e.file(), "heart.h5");
+  }
+}
+
+}  // namespace
+}  // namespace proheart
