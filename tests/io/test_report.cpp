@@ -185,3 +185,60 @@ print('ok')
 
 }  // namespace
 }  // namespace proheart
+
+#include "phantom/phantom.h"
+#include "phantom/phantom_truth.h"
+
+namespace proheart {
+namespace {
+
+// The analytic phantom's exact motion applied to a tet mesh of its LV wall (the concentric
+// endo/epi spheroids of the default phantom, cut at its base plane): EF within 1 point and
+// peak twist within 1 degree of the phantom's truth, base clockwise and apex counter-clockwise.
+TEST(HeartReport, PhantomLVMotionAgainstTruth) {
+  const Phantom ph;
+  const PhantomParams& pp = ph.params();
+  test::ShellSpec s;
+  s.a_in = pp.lv_endo_radius_mm, s.c_in = pp.lv_endo_half_length_mm;
+  s.a_out = s.a_in + pp.lv_wall_mm, s.c_out = s.c_in + pp.lv_apex_wall_mm;
+  s.z_cut = pp.base_height_mm;
+  s.n_theta = 48, s.n_v = 24, s.n_layers = 3;
+  const test::SyntheticLV lv = test::make_shell(s);
+  HeartMotion h;
+  h.mesh = lv.mesh;
+  h.aha = lv.aha;
+  h.surfaces = lv.surfaces;
+  for (int k = 0; k < 10; ++k) h.times_ms.push_back(pp.period_ms * k / 10.0);
+  h.times_ms[4] = ph.es_time_ms();  // sample ES exactly
+  for (double t : h.times_ms) {
+    Points U(lv.mesh.points.rows(), 3);
+    for (Eigen::Index i = 0; i < U.rows(); ++i) {
+      const Vec3 X = ph.to_world(lv.mesh.points.row(i).transpose());
+      U.row(i) = (ph.forward(X, t) - X).transpose();
+    }
+    h.displacements.push_back(U);
+  }
+  for (Eigen::Index i = 0; i < h.mesh.points.rows(); ++i)
+    h.mesh.points.row(i) = ph.to_world(lv.mesh.points.row(i).transpose()).transpose();
+  const MotionAnalysis a = analyse_motion(h);
+  const nlohmann::json truth = phantom_truth_json(ph, h.times_ms);
+  const TruthComparison tc = compare_with_phantom_truth(a, truth, "truth.json");
+  EXPECT_EQ(a.es_frame, 4);
+  EXPECT_NEAR(tc.json["lv_ef_percent"]["truth"].get<double>(), 100 * pp.lv_ef, 1e-9);
+  EXPECT_LT(std::abs(tc.json["lv_ef_percent"]["error"].get<double>()), 1.0);
+  EXPECT_LT(std::abs(tc.json["peak_twist_deg"]["error"].get<double>()), 1.0);
+  EXPECT_LT(a.level_curves("epi")->rotation_deg[0][4], 0);
+  EXPECT_GT(a.level_curves("epi")->rotation_deg[2][4], 0);
+  std::cout << "phantom LV: EF " << a.lv.ef_percent << " % (truth " << 100 * pp.lv_ef << "), peak twist "
+            << a.level_curves("epi")->peak_twist.value << " deg (truth at the same levels "
+            << tc.json["peak_twist_deg"]["truth"].get<double>() << ")\n";
+  // And the report of it, for a look at the plots.
+  const auto dir = test::temp_dir();
+  HeartReportOptions o;
+  o.truth = &truth;
+  o.truth_file = "truth.json";
+  write_heart_report(a, dir, o);
+}
+
+}  // namespace
+}  // namespace proheart

@@ -1,0 +1,155 @@
+// heart-report: the cardiac function of a moving heart model, as a clinician or modeller reads
+// it (Sermesant's thesis, section 4.2): LV and RV cavity volumes (endocardium closed at the base),
+// EDV, ESV, SV and EF with ED/ES found from the LV volume curve; the LV long axis from the
+// inertia of the closed LV cavity at ED; rotation about it at base, equator and apex (degrees,
+// counter-clockwise seen from the apex positive), twist and torsion; radial contraction; wall
+// thickness per AHA segment; Green-Lagrange strain (radial, circumferential, longitudinal),
+// global and per segment, with time to peak.
+//
+// Input: a heart model (.h5, from the meshing/anatomy tools) and a time series of its node
+// displacements (.h5, from simulate-heart, the segmentation, or make-phantom). Output folder:
+// report.json (all measures with units and conventions), volumes/rotation/radial/thickness/
+// strain .csv, the matching .png plots and report.html. With --truth (make-phantom's
+// truth.json) the errors are printed beside the values and stored in report.json.
+//
+// Sample runs:
+//   heart-report heart.h5 motion.h5 --out report
+//   heart-report heart.h5 motion.h5 --out report --truth phantom/truth.json
+//   heart-report heart.h5 motion.h5 --out report --levels 0.25 0.75 --twist-surface lv_endo
+//
+// Exit status: 0 done, 2 bad input (node counts differ, no lv_endo, a single frame, ...).
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "analysis/motion_analysis.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "io/heart_model_io.h"
+#include "io/report.h"
+#include "io/time_series.h"
+#include "tool_main.h"
+
+namespace fs = std::filesystem;
+using namespace proheart;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Cardiac function report (volumes, EF, twist, radial contraction, thickness, strain) of a "
+               "heart model's motion",
+               "heart-report"};
+  std::string model_path, series_path, out_dir, truth_path;
+  std::vector<double> levels{1.0 / 3.0, 2.0 / 3.0};
+  std::string twist_surface = "epi", radial_surface = "lv_endo";
+  double min_radius_fraction = 0.05;
+  bool no_strain = false, no_thickness = false;
+  app.add_option("model", model_path, "Heart model (.h5) with surfaces lv_endo [, rv_endo, epi] and AHA labels")
+      ->required();
+  app.add_option("series", series_path, "Time series (.h5) of node displacements of that model (>= 2 frames)")
+      ->required();
+  app.add_option("-o,--out", out_dir, "Output folder (created if missing)")->required();
+  app.add_option("--truth", truth_path, "Phantom ground truth (truth.json from make-phantom): print errors");
+  app.add_option("--levels", levels,
+                 "Level bounds on the axial coordinate (0 base, 1 apex): base|equator and equator|apex")
+      ->expected(2)
+      ->capture_default_str();
+  app.add_option("--twist-surface", twist_surface, "Surface of the headline twist: epi, lv_endo, rv_endo, myocardium")
+      ->capture_default_str();
+  app.add_option("--radial-surface", radial_surface, "Surface of the headline radial contraction")
+      ->capture_default_str();
+  app.add_option("--min-radius", min_radius_fraction,
+                 "Points closer to the axis than this fraction of the base-apex length are left out of rotation")
+      ->capture_default_str();
+  app.add_flag("--no-strain", no_strain, "Skip the strain");
+  app.add_flag("--no-thickness", no_thickness, "Skip the wall thickness");
+
+  return tool_main(app, argc, argv, [&] {
+    // 1. Effective options.
+    nlohmann::json options = {{"model", model_path},           {"series", series_path},
+                              {"out", out_dir},                {"truth", truth_path},
+                              {"levels", levels},              {"twist_surface", twist_surface},
+                              {"radial_surface", radial_surface}, {"min_radius_fraction", min_radius_fraction},
+                              {"strain", !no_strain},          {"thickness", !no_thickness}};
+    PROHEART_DEBUG("heart-report options: " << options.dump());
+
+    // 2. Inputs.
+    const HeartModel model = read_heart_model(model_path);
+    const TimeSeries series = read_time_series(series_path);
+    PROHEART_REQUIRE(series.mesh.points.rows() == model.mesh.points.rows(), series_path, "/mesh/points",
+                     "the series has " << series.mesh.points.rows() << " nodes, the model " << model_path << " has "
+                                       << model.mesh.points.rows());
+    PROHEART_REQUIRE(!series.displacement.empty(), series_path, "/steps/*/displacement",
+                     "the series has no displacement");
+    nlohmann::json truth;
+    if (!truth_path.empty()) {
+      std::ifstream in(truth_path);
+      PROHEART_REQUIRE(in, truth_path, "", "cannot open the truth JSON");
+      try {
+        in >> truth;
+      } catch (const nlohmann::json::exception& e) {
+        throw InputError(truth_path, "", std::string("not valid JSON: ") + e.what());
+      }
+    }
+    HeartMotion motion;
+    motion.mesh = model.mesh;
+    motion.aha = model.aha;
+    motion.surfaces = model.surfaces;
+    motion.times_ms = series.times_ms;
+    motion.displacements = series.displacement;
+    motion.model_file = model_path;
+    motion.series_file = series_path;
+    MotionAnalysisParams params;
+    params.level_bounds = {levels[0], levels[1]};
+    params.twist_surface = twist_surface;
+    params.radial_surface = radial_surface;
+    params.min_radius_fraction = min_radius_fraction;
+    params.strain = !no_strain;
+    params.thickness = !no_thickness;
+
+    // 3. Analysis (all validation happens here, before anything is written).
+    const MotionAnalysis a = analyse_motion(motion, params);
+    TruthComparison tc;
+    if (!truth_path.empty()) tc = compare_with_phantom_truth(a, truth, truth_path);
+
+    // 4. Outputs.
+    const fs::path dir(out_dir);
+    std::vector<fs::path> inputs{model_path, series_path};
+    if (!truth_path.empty()) inputs.emplace_back(truth_path);
+    for (const char* f : {"report.json", "report.html", "volumes.csv", "rotation.csv", "radial.csv", "thickness.csv",
+                          "strain.csv", "volumes.png", "rotation.png", "radial.png", "thickness.png", "strain.png",
+                          "strain_segments.png"})
+      require_not_an_input(dir / f, inputs);
+    fs::create_directories(dir);
+    HeartReportOptions o;
+    o.inputs = {{"Model", model_path}, {"Series", series_path}, {"Frames", std::to_string(a.times_ms.size())}};
+    if (!truth_path.empty()) o.inputs.push_back({"Truth", truth_path});
+    o.metadata = {{"tool", "heart-report"}, {"proheart_version", version()}, {"options", options},
+                  {"model_metadata", model.metadata}, {"series_metadata", series.metadata}};
+    if (!truth_path.empty()) {
+      o.truth = &truth;
+      o.truth_file = truth_path;
+    }
+    write_heart_report(a, dir, o);
+
+    // 5. Summary.
+    const LevelCurves* tw = a.level_curves(a.twist_surface);
+    auto err = [&](const char* key) -> std::string {
+      if (!tc.json.contains(key)) return "";
+      char b[96];
+      std::snprintf(b, sizeof b, " (truth %.2f, error %+.2f)", tc.json[key]["truth"].get<double>(),
+                    tc.json[key]["error"].get<double>());
+      return b;
+    };
+    std::printf("heart-report: LV EDV %.2f ml%s, ESV %.2f ml%s, EF %.2f %%%s; peak twist %.2f deg%s at %.0f ms "
+                "(%s, CCW seen from apex > 0); wrote %s\n",
+                a.lv.edv_mm3 / 1000, err("lv_edv_ml").c_str(), a.lv.esv_mm3 / 1000, err("lv_esv_ml").c_str(),
+                a.lv.ef_percent, err("lv_ef_percent").c_str(), tw->peak_twist.value, err("peak_twist_deg").c_str(),
+                tw->peak_twist.time_ms, a.twist_surface.c_str(), (dir / "report.html").c_str());
+    return 0;
+  });
+}
