@@ -50,9 +50,9 @@ int main(int argc, char** argv) {
   bool keep_largest = true, label_domain = false;
   int smooth = 0, decimate_faces = 8000;
   TetCriteria c;
-  c.facet_size_mm = 4.0;
+  c.facet_size_mm = 3.0;
   c.facet_distance_mm = 0.5;
-  c.cell_size_mm = 4.0;
+  c.cell_size_mm = 3.0;
   app.add_option("IMAGE", in, "3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
   app.add_option("--out", out_dir, "Output folder (created if absent)")->required();
   app.add_option("--name", name, "Stem of the output files")->capture_default_str();

@@ -5,7 +5,7 @@
 //
 // Sample runs:
 //   tetra-from-surface heart.ply heart.vtu
-//   tetra-from-surface heart.vtp heart.vtu --cell-size 3 --facet-size 3 --facet-distance 0.3 \
+//   tetra-from-surface heart.vtp heart.vtu --cell-size 3 --facet-size 3 --facet-distance 0.3
 //       --quality heart_quality.json
 //
 // Writes OUT.vtu (VTK tetra cells, positively oriented) and, with --quality, a JSON file with

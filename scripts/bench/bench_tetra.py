@@ -12,7 +12,7 @@ import argparse
 import datetime
 import os
 import platform
-import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -25,9 +25,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 
 def run(cmd):
-    t0 = time.perf_counter()
+    """Runs cmd; returns (CPU seconds user+sys of the child, output). CPU time, not wall time:
+    the machine is shared, and both peers are single-threaded."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    dt = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    dt = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
         sys.exit(f"command failed ({r.returncode}): {' '.join(cmd)}\n{r.stdout}")
     return dt, r.stdout
@@ -189,12 +192,12 @@ def main():
         f"Surface: `{os.path.relpath(surf, ROOT) if surf.startswith(ROOT) else os.path.basename(surf)}`, "
         f"{len(V)} vertices, {len(F)} faces, {nholes} cavity hole(s) given to TetGen.",
         "CGAL: `tetra-from-surface --cell-size H --facet-size H` (facet angle 25°, radius-edge 3, "
-        "perturb + exude; time includes reading the surface and writing the .vtu). "
+        "perturb + exude; CPU time user+sys of the process, including reading the surface and writing the .vtu). "
         f"{tg_version}: `tetgen -pq1.4a<V>YQ` with the max volume V tuned to a similar tet count "
         "(-Y keeps the input surface). Quality measured by the same NumPy code for both.",
         "",
-        "| H (mm) | CGAL tets | CGAL time (s) | CGAL min/max dihedral (°) | CGAL radius-edge max/mean | "
-        "TetGen tets | TetGen time (s) | TetGen min/max dihedral (°) | TetGen radius-edge max/mean | "
+        "| H (mm) | CGAL tets | CGAL CPU time (s) | CGAL min/max dihedral (°) | CGAL radius-edge max/mean | "
+        "TetGen tets | TetGen CPU time (s) | TetGen min/max dihedral (°) | TetGen radius-edge max/mean | "
         "time ratio CGAL/TetGen |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
