@@ -37,8 +37,9 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 
 def noisy_shell(n, spacing, seed=1):
     """A spherical shell (radii 0.23 n and 0.43 n mm at 1 mm) with a smooth random boundary
-    perturbation (+-3 mm) and salt-and-pepper noise (0.5% of the voxels flipped): a realistic,
-    noisy segmentation mask. Indexed [x, y, z] (nibabel's order: axis 0 is the NIfTI i)."""
+    perturbation (+-3 mm) and sparse salt-and-pepper noise (1e-5 of the voxels flipped, so a
+    10 mm ball rarely meets a pinhole and the eroded shell stays): a noisy segmentation mask.
+    Indexed [x, y, z] (nibabel's order: axis 0 is the NIfTI i)."""
     rng = np.random.default_rng(seed)
     c = (n - 1) / 2.0
     x, y, z = np.ogrid[0:n, 0:n, 0:n]
@@ -46,7 +47,7 @@ def noisy_shell(n, spacing, seed=1):
     coarse = rng.normal(0.0, 1.0, (n // 16 + 1,) * 3)
     r = r + ndimage.zoom(coarse, 16, order=1)[:n, :n, :n] * 3.0
     m = (r > 0.23 * n) & (r < 0.43 * n)
-    m ^= rng.random(m.shape) < 0.005
+    m ^= rng.random(m.shape) < 1e-5
     return m.astype(np.uint8)
 
 
@@ -116,7 +117,9 @@ def main():
     del ref, got
     for r, rs in zip(a.radii, radii_s):
         se = ball(r, sp)
-        ref, wall, cpu = timed(lambda: ndimage.binary_erosion(m, structure=se, border_value=0), a.repeat)
+        # scipy's erosion costs grow with the ball (minutes at 10 mm on 256^3): run it once there.
+        peer_repeat = a.repeat if r < 6 else 1
+        ref, wall, cpu = timed(lambda: ndimage.binary_erosion(m, structure=se, border_value=0), peer_repeat)
         got = np.asanyarray(nib.load(os.path.join(work, f"erode_{rs}.nii")).dataobj).astype(bool)
         diff = int(np.count_nonzero(got != ref))
         rows.append((f"erosion, ball r = {rs} mm ({int(se.sum())} voxels)", rs, ours_erode[rs], wall, cpu,
@@ -130,7 +133,7 @@ def main():
                  " (the machine is shared; CPU times are the fairer comparison when it is busy)")
     lines.append(f"- Python {platform.python_version()}, numpy {np.__version__}, scipy {__import__('scipy').__version__}; proheart Release build ({a.build})")
     lines.append(f"- Input: {a.size}^3 noisy spherical shell, spacing {sp} mm, {int(mask.sum())} foreground voxels; the same .nii file for both")
-    lines.append(f"- Single-threaded, min over {a.repeat} runs; times of the call only (no file I/O)")
+    lines.append(f"- Single-threaded, min over {a.repeat} runs (scipy's erosion at r >= 6 mm: 1 run); times of the call only (no file I/O)")
     lines.append("- Command: `/usr/bin/python3 scripts/bench/bench_morphology.py " + " ".join(sys.argv[1:]) + "`\n")
     lines.append("| operation | proheart wall (s) | scipy wall (s) | speed-up (wall) | proheart CPU (s) | scipy CPU (s) | speed-up (CPU) | agreement |")
     lines.append("|---|---:|---:|---:|---:|---:|---:|---|")
