@@ -67,8 +67,11 @@ struct WithinDistanceParams {
 /// Mask that is `within_value` at voxels whose distance (mm, voxel centre to feature voxel
 /// centre, metric of the header note) to the nearest feature is <= radius_mm, `beyond_value`
 /// elsewhere. The comparison is d^2 <= radius_mm * radius_mm exactly, with d^2 computed in the
-/// order stated in the header note. Same linear cost as the full transform (no dependence on the
-/// radius). `radius_mm` >= 0, finite, else InputError (field "radius").
+/// order stated in the header note. The cost is bounded by that of the full transform whatever
+/// the radius: along y and z, a radius of at most 6 voxels uses the exact minimum over the
+/// window of offsets (vectorised, cheaper there), larger radii the lower envelope; no
+/// volume-sized scratch is needed in the first case. `radius_mm` >= 0, finite, else InputError
+/// (field "radius").
 Mask3 within_distance(const Mask3& mask, double radius_mm, const WithinDistanceParams& params = {});
 
 }  // namespace proheart

@@ -5,7 +5,8 @@
 //   (w_x^2 dx^2 + w_y^2 dy^2) + w_z^2 dz^2 <= r^2      (w = ImageGeometry::spacing(), mm)
 // so it is round in mm, not in voxels, on anisotropic grids (oblique affines: see the metric
 // note of distance_transform.h). Every operation goes through the exact linear-time distance
-// transform, so its cost does not depend on the radius.
+// transform (within_distance), so its cost is bounded independently of the radius (small radii
+// are cheaper still).
 //
 // Border convention: the mask is taken as background everywhere outside the grid, and each
 // operation is the one on the infinite grid, restricted to the image:
