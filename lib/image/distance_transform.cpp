@@ -98,8 +98,9 @@ inline void envelope_1d(const double* in, int n, double w2, bool border, double 
 /// How a line pass is done: the lower envelope (any distance, O(1) per voxel), or, when only
 /// distances <= cap matter and the largest useful offset R is small, the exact minimum over the
 /// window |d| <= R, vectorised across neighbouring lines (O(R) per voxel, but a few cycles).
-/// Windows are used up to kMaxWindow, where they are still faster than the envelope (measured
-/// by scripts/bench/bench_morphology.py), so the cost stays bounded by the envelope's.
+/// Windows are used up to kMaxWindow offsets, where they are still faster than the envelope (on
+/// 256^3, scripts/bench/bench_morphology.py: erosion at 6 mm = 13-tap windows took about half
+/// the time of the envelope passes at 10 mm), so the cost stays bounded by the envelope's.
 constexpr int kMaxWindow = 6;
 
 /// The largest integer offset d with w2 * d^2 <= cap (for a finite cap), else -1.
