@@ -2,6 +2,9 @@
 # subprocesses by the scripts in this folder (scripts/bench/*.py), which run the peers too.
 add_executable(bench_marching_cubes_driver bench_marching_cubes_driver.cpp)
 target_link_libraries(bench_marching_cubes_driver PRIVATE proheart_surface)
+# Electrophysiology benchmark (scripts/bench/bench_ep.sh).
+add_executable(bench_ep bench_ep.cpp)
+target_link_libraries(bench_ep PRIVATE proheart_ep)
 # Distance transform and ball morphology benchmark (scripts/bench/bench_morphology.py).
 add_executable(bench_morphology_driver bench_morphology_driver.cpp)
 target_link_libraries(bench_morphology_driver PRIVATE proheart_image)
