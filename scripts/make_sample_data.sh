@@ -1,6 +1,7 @@
 #!/bin/sh
 # Remakes sample_data/ with make-phantom (lib/phantom): a static biventricular cine-MRI-like
-# image at 1.5 mm, and a small 4D cine sequence with its ground truth and surfaces.
+# image at 1.5 mm (with its exact surfaces), and a small 4D cine sequence with its ground truth
+# (volumes, rotations, geometry per frame; surfaces left out to keep sample_data/ under 3 MB).
 #   scripts/make_sample_data.sh [BUILD_DIR]     (default: build)
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -13,10 +14,10 @@ trap 'rm -rf "$tmp"' EXIT
 
 # 1. Static ED frame, 1.5 mm isotropic, MRI-like, SNR 20, seed 1.
 "$tool" --out "$tmp/static" --modality mri --static --time 0 --spacing 1.5 1.5 1.5 --snr 20 --seed 1 \
-        --int16 --surface-edge 2 -q
+        --int16 --surface-edge 4 -q
 # 2. 4D cine, 10 frames over 1000 ms, 3 x 3 x 8 mm slices, SNR 20, seed 2.
 "$tool" --out "$tmp/cine" --modality mri --frames 10 --spacing 3 3 8 --snr 20 --seed 2 \
-        --int16 --surface-edge 5 -q
+        --int16 --no-surfaces -q
 
 rm -rf "$out/static" "$out/cine"
 mkdir -p "$out"

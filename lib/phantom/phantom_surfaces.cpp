@@ -160,9 +160,8 @@ PhantomSurfaces phantom_surfaces(const Phantom& ph, double t, const PhantomMeshP
     Builder b;
     const double zb = ph.rv_bottom_z();
     const double L = h - zb;
-    const int n = std::max(8, static_cast<int>(std::ceil(std::sqrt(L * 4 * L / edge) )));
     // Row z: zb + L s^2 (dense near the bottom, where the crescent closes).
-    const int nrows = std::max(n, static_cast<int>(std::ceil(1.5 * L / edge)));
+    const int nrows = std::max(8, static_cast<int>(std::ceil(2 * L / edge)));
     const int bottom = b.add(0, ph.ray(0, zb).q_lv_epi, zb);
     std::vector<int> prev, loop(2 * (P - 1));
     for (int j = 1; j <= nrows; ++j) {

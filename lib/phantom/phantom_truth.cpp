@@ -95,7 +95,7 @@ void write_obj(const TriMesh& mesh, const std::filesystem::path& path) {
     PROHEART_REQUIRE(f, path.string(), "", "cannot open for writing");
     std::fprintf(f, "# proheart phantom surface, world mm\n");
     for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
-      std::fprintf(f, "v %.17g %.17g %.17g\n", mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+      std::fprintf(f, "v %.10g %.10g %.10g\n", mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
     for (Eigen::Index i = 0; i < mesh.F.rows(); ++i)
       std::fprintf(f, "f %d %d %d\n", mesh.F(i, 0) + 1, mesh.F(i, 1) + 1, mesh.F(i, 2) + 1);
     const bool ok = std::ferror(f) == 0;
