@@ -10,7 +10,7 @@
 // Each stage's time is printed (info), then a one-line summary on stdout.
 //
 // Sample runs:
-//   mesh-from-image sample_data/phantom_ed.nii.gz --labels 1 --out out/
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out out/
 //   mesh-from-image image.nii.gz --threshold 100 400 --closing-mm 2 --decimate-faces 8000
 //       --cell-size 3.5 --facet-distance 0.4 --out out/ --name patient1
 
