@@ -1,0 +1,59 @@
+#include "anatomy/anatomy.h"
+
+#include "core/log.h"
+
+namespace proheart {
+namespace {
+nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+}  // namespace
+
+nlohmann::json to_json(const LvAxes& a) {
+  nlohmann::json j = {{"base_center_mm", vec(a.base_center)},
+                      {"axis_base_to_apex", vec(a.axis)},
+                      {"apex_epi_mm", vec(a.apex_epi)},
+                      {"apex_endo_mm", vec(a.apex_endo)},
+                      {"length_mm", a.length_mm},
+                      {"endo_length_mm", a.endo_length_mm},
+                      {"inertia_ratio", a.inertia_ratio},
+                      {"has_rv", a.has_rv},
+                      {"rv_direction", vec(a.rv_direction)},
+                      {"anterior", vec(a.anterior)}};
+  if (a.has_insertions) {
+    j["anterior_insertion_mm"] = vec(a.anterior_insertion);
+    j["inferior_insertion_mm"] = vec(a.inferior_insertion);
+  }
+  return j;
+}
+
+Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& p) {
+  Anatomy an;
+  an.surfaces = labels ? tag_surfaces_from_labels(mesh, *labels, p.tags)
+                       : tag_surfaces_from_geometry(mesh, p.geometry_tags);
+  an.axes = compute_lv_axes(mesh.points, an.surfaces, p.axis_method);
+  an.aha = aha_segments(mesh, an.surfaces, an.axes, p.aha);
+
+  nlohmann::json surf = nlohmann::json::object();
+  for (const auto& [name, tri] : an.surfaces) surf[name] = tri.rows();
+  std::vector<double> seg_volume(18, 0.0);
+  for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) {
+    const Vec3 p0 = mesh.points.row(mesh.tets(t, 0)), p1 = mesh.points.row(mesh.tets(t, 1)),
+               p2 = mesh.points.row(mesh.tets(t, 2)), p3 = mesh.points.row(mesh.tets(t, 3));
+    seg_volume[an.aha[t]] += (p1 - p0).cross(p2 - p0).dot(p3 - p0) / 6.0 / 1000.0;
+  }
+  an.summary = {{"surface_tags", labels ? "label image" : "geometry (ray casting)"},
+                {"surface_triangles", surf},
+                {"lv_axes", to_json(an.axes)},
+                {"aha_segment_volumes_mL", seg_volume}};
+  if (p.fibres) {
+    an.fibres = ldrb_fibres(mesh, an.surfaces, p.ldrb);
+    an.summary["fibres"] = {{"method", "LDRB (Bayer et al. 2012)"},
+                            {"alpha_endo_deg", p.ldrb.alpha_endo_deg},
+                            {"alpha_epi_deg", p.ldrb.alpha_epi_deg},
+                            {"beta_endo_deg", p.ldrb.beta_endo_deg},
+                            {"beta_epi_deg", p.ldrb.beta_epi_deg}};
+  }
+  PROHEART_INFO("anatomy: " << surf.dump() << ", LV length " << an.axes.length_mm << " mm");
+  return an;
+}
+
+}  // namespace proheart

@@ -1,0 +1,58 @@
+// label-mesh: tags the boundary surfaces of a heart model (lv_endo, rv_endo, epi, base),
+// computes its LV axes and AHA 17-segment labels, and writes the model back.
+//   1. read the model (.h5)
+//   2. tag the surfaces from the label image the mesh came from (--labels), or from geometry
+//   3. LV long axis, apex, RV insertions; AHA segments per tet (0 = RV free wall)
+//   4. write OUT.h5 + OUT.xdmf with the surfaces, the aha cell data and the axes in metadata
+//
+// Sample runs:
+//   label-mesh heart.h5 heart_labelled.h5 --labels sample_data/phantom_ed_labels.nii.gz
+//   label-mesh heart.h5 heart_labelled.h5            (no image: surfaces from geometry)
+
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "anatomy/anatomy.h"
+#include "core/atomic_file.h"
+#include "image/image_io.h"
+#include "io/heart_model_io.h"
+#include "tool_main.h"
+
+int main(int argc, char** argv) {
+  using namespace proheart;
+  CLI::App app{"Tag a heart model's surfaces and label its tets with AHA segments"};
+  std::string in, out, labels_path;
+  AnatomyParams p;
+  p.fibres = false;
+  app.add_option("MODEL", in, "Heart model (.h5)")->required();
+  app.add_option("OUT", out, "Output heart model (.h5; an .xdmf is written beside it)")->required();
+  app.add_option("--labels", labels_path, "Label image the mesh was made from (cavity labels give the endocardia)");
+  app.add_option("--lv-label", p.tags.lv_blood_label, "LV cavity label in --labels")->capture_default_str();
+  app.add_option("--rv-label", p.tags.rv_blood_label, "RV cavity label in --labels")->capture_default_str();
+  app.add_option("--base-angle", p.tags.base_angle_deg, "Max angle (degrees) between a base triangle's normal and the base direction")
+      ->capture_default_str();
+  app.add_option("--lv-wall-factor", p.aha.lv_wall_factor,
+                 "Tets farther from the LV endocardium than this many LV wall thicknesses are RV free wall")
+      ->capture_default_str();
+
+  return tool_main(app, argc, argv, [&] {
+    PROHEART_REQUIRE(p.aha.lv_wall_factor > 0, "", "--lv-wall-factor", "must be > 0");
+    require_not_an_input(out, {in, labels_path});
+    HeartModel model = read_heart_model(in);
+    Labels3 labels;
+    if (!labels_path.empty()) labels = read_image<std::int32_t>(labels_path);
+    p.geometry_tags.base_angle_deg = p.tags.base_angle_deg;
+    const Anatomy an = build_anatomy(model.mesh, labels_path.empty() ? nullptr : &labels, p);
+    model.surfaces = an.surfaces;
+    model.aha = an.aha;
+    model.metadata["anatomy"] = an.summary;
+    model.metadata["label-mesh"] = {{"model", in}, {"labels", labels_path}, {"lv_label", p.tags.lv_blood_label},
+                                    {"rv_label", p.tags.rv_blood_label}, {"lv_wall_factor", p.aha.lv_wall_factor}};
+    write_heart_model(model, out);
+    std::cout << "label-mesh: " << model.mesh.tet_count() << " tets;";
+    for (const auto& [name, tri] : model.surfaces) std::cout << ' ' << name << ' ' << tri.rows();
+    std::cout << " triangles; LV length " << an.axes.length_mm << " mm; AHA segments 1-17 -> " << out << '\n';
+    return 0;
+  });
+}
