@@ -6,7 +6,9 @@
 //   5. decimation (CGAL edge collapse, Garland-Heckbert), Hausdorff distance reported
 //   6. tetrahedra (CGAL Mesh_3, polyhedral domain: the cavities are holes), or with
 //      --label-domain straight from the cleaned mask (labelled-image domain)
-//   7. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json
+//   7. anatomy (lib/anatomy): surfaces lv_endo/rv_endo/epi/base tagged from the cavity labels of a
+//      label image (--lv-label, --rv-label) or from geometry, LV axes, AHA segments, LDRB fibres
+//   8. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json
 // Each stage's time is printed (info), then a one-line summary on stdout.
 //
 // Sample runs:
@@ -22,6 +24,7 @@
 #include <iostream>
 #include <set>
 
+#include "anatomy/anatomy.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -73,6 +76,14 @@ int main(int argc, char** argv) {
   app.add_option("--radius-edge", c.cell_radius_edge_ratio, "Max tet radius-edge ratio (>= 2)")->capture_default_str();
   app.add_option("--cell-size", c.cell_size_mm, "Max tet circumradius (mm)")->capture_default_str();
   app.add_option("--seed", c.seed, "Random seed of the mesher")->capture_default_str();
+  bool anatomy = true, fibres = true;
+  AnatomyParams ap;
+  app.add_option("--lv-label", ap.tags.lv_blood_label, "LV cavity label of a --labels image (surface tags)")->capture_default_str();
+  app.add_option("--rv-label", ap.tags.rv_blood_label, "RV cavity label of a --labels image (surface tags)")->capture_default_str();
+  app.add_flag("!--no-anatomy", anatomy, "Skip surface tags, AHA segments and fibres (one surface named boundary)");
+  app.add_flag("!--no-fibres", fibres, "Skip the rule-based fibres");
+  app.add_option("--alpha-endo", ap.ldrb.alpha_endo_deg, "Fibre helix angle at the endocardium (degrees)")->capture_default_str();
+  app.add_option("--alpha-epi", ap.ldrb.alpha_epi_deg, "Fibre helix angle at the epicardium (degrees)")->capture_default_str();
   app.add_flag("--label-domain", label_domain,
                "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
 
@@ -86,6 +97,8 @@ int main(int argc, char** argv) {
                           {"--cell-size", c.cell_size_mm}})
       PROHEART_REQUIRE(v > 0, "", opt, "must be > 0 mm, got " << v);
     check_criteria(c);
+    for (auto [opt, v] : {std::pair{"--alpha-endo", ap.ldrb.alpha_endo_deg}, {"--alpha-epi", ap.ldrb.alpha_epi_deg}})
+      PROHEART_REQUIRE(std::abs(v) <= 90, "", opt, "must be within [-90, 90] degrees, got " << v);
     const fs::path dir(out_dir);
     const fs::path h5 = dir / (name + ".h5"), vtu = dir / (name + ".vtu"),
                    vtp = dir / (name + "_surface.vtp"), qjson = dir / (name + "_quality.json");
@@ -104,14 +117,20 @@ int main(int argc, char** argv) {
                               {"perturb", c.perturb},
                               {"exude", c.exude},
                               {"seed", c.seed},
-                              {"domain", label_domain ? "labelled image" : "polyhedral (decimated surface)"}};
+                              {"domain", label_domain ? "labelled image" : "polyhedral (decimated surface)"},
+                              {"anatomy", anatomy},
+                              {"fibres", fibres},
+                              {"lv_label", ap.tags.lv_blood_label},
+                              {"rv_label", ap.tags.rv_blood_label},
+                              {"alpha_endo_deg", ap.ldrb.alpha_endo_deg},
+                              {"alpha_epi_deg", ap.ldrb.alpha_epi_deg}};
     if (o_thr->count()) options["threshold"] = range;
     if (o_lab->count()) options["labels"] = labels;
     PROHEART_DEBUG("options: " << options.dump());
 
     nlohmann::json times = nlohmann::json::object();
     Stopwatch total, clock;
-    Progress progress("mesh-from-image", 6);
+    Progress progress("mesh-from-image", 7);
     auto stage = [&](const char* key, std::size_t done) {
       const double ms = clock.elapsed_ms();
       times[key] = ms;
@@ -122,11 +141,12 @@ int main(int argc, char** argv) {
 
     // 1-2. image -> mask
     Mask3 mask;
+    Labels3 L;  // the label image, kept for the surface tags
     if (o_thr->count()) {
       PROHEART_REQUIRE(range[0] <= range[1], "", "--threshold", "LO must be <= HI, got " << range[0] << " " << range[1]);
       mask = threshold_range(read_image<float>(in), range[0], range[1]);
     } else {
-      const Labels3 L = read_image<std::int32_t>(in);
+      L = read_image<std::int32_t>(in);
       const std::set<int> keep(labels.begin(), labels.end());
       mask = L.like<std::uint8_t>(0);
       for (std::size_t i = 0; i < L.size(); ++i) mask[i] = keep.count(L[i]) ? 1 : 0;
@@ -169,9 +189,9 @@ int main(int argc, char** argv) {
     // 6. tetrahedra
     TetMesh mesh;
     if (label_domain) {
-      Labels3 L = mask.like<std::int32_t>(0);
-      for (std::size_t i = 0; i < mask.size(); ++i) L[i] = mask[i] ? 1 : 0;
-      mesh = tetrahedralize_labels(L, {1}, c);
+      Labels3 myo = mask.like<std::int32_t>(0);
+      for (std::size_t i = 0; i < mask.size(); ++i) myo[i] = mask[i] ? 1 : 0;
+      mesh = tetrahedralize_labels(myo, {1}, c);
     } else {
       mesh = tetrahedralize_surface(surface, c);
     }
@@ -179,11 +199,27 @@ int main(int argc, char** argv) {
     const TetQuality q = tet_quality(mesh);
     PROHEART_ASSERT(q.inverted == 0 && q.flat == 0, "meshing produced inverted or flat tets");
 
-    // 7. outputs
-    fs::create_directories(dir);
+    // 7. anatomy
     HeartModel model;
     model.mesh = mesh;
-    model.surfaces["boundary"] = boundary_faces(mesh);
+    FieldMap cell_data;
+    if (anatomy) {
+      ap.fibres = fibres;
+      const Anatomy an = build_anatomy(mesh, o_lab->count() ? &L : nullptr, ap);
+      model.surfaces = an.surfaces;
+      model.aha = an.aha;
+      model.fibres = an.fibres.fibres;
+      model.sheets = an.fibres.sheets;
+      model.metadata["anatomy"] = an.summary;
+      cell_data["aha"] = Eigen::Map<const Eigen::VectorXi>(an.aha.data(), static_cast<Eigen::Index>(an.aha.size())).cast<double>();
+      if (fibres) cell_data["fibres"] = an.fibres.fibres;
+    } else {
+      model.surfaces["boundary"] = boundary_faces(mesh);
+    }
+    stage("anatomy", 6);
+
+    // 8. outputs
+    fs::create_directories(dir);
     nlohmann::json quality = {{"quality", to_json(q)},
                               {"surface", {{"marching_cubes_faces", mc_faces},
                                            {"faces", surface.face_count()},
@@ -192,12 +228,14 @@ int main(int argc, char** argv) {
                               {"points", mesh.point_count()},
                               {"mask_voxels", voxels},
                               {"mask_components", comps.count}};
-    model.metadata = {{"source_image", in}, {"tool", "mesh-from-image"}, {"parameters", options},
-                      {"meshing", quality}};
+    model.metadata["source_image"] = in;
+    model.metadata["tool"] = "mesh-from-image";
+    model.metadata["parameters"] = options;
+    model.metadata["meshing"] = quality;
     write_heart_model(model, h5);
-    write_vtu(vtu, mesh);
+    write_vtu(vtu, mesh, {}, cell_data);
     write_surface(surface, vtp);
-    stage("write", 6);
+    stage("write", 7);
     progress.finish();
     quality["times_ms"] = times;
     quality["options"] = options;

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -133,11 +134,16 @@ LvAxes compute_lv_axes(const Points& P, const SurfaceMap& surfaces, AxisMethod m
     ax.base_center = c + smin * ax.axis;
   }
 
+  // The extreme point along `dir`: the mean of the vertices within 1 mm of the farthest one (a
+  // flat or voxelised apex has no single farthest vertex).
   auto farthest = [&](const std::vector<int>& verts, const Vec3& dir) {
-    int best = verts.front();
+    double best = -std::numeric_limits<double>::infinity();
+    for (int v : verts) best = std::max(best, (row(P, v) - ax.base_center).dot(dir));
+    Vec3 sum = Vec3::Zero();
+    int n = 0;
     for (int v : verts)
-      if ((row(P, v) - ax.base_center).dot(dir) > (row(P, best) - ax.base_center).dot(dir)) best = v;
-    return row(P, best);
+      if ((row(P, v) - ax.base_center).dot(dir) > best - 1.0) sum += row(P, v), ++n;
+    return Vec3(sum / n);
   };
   ax.apex_endo = farthest(endo_vertices, ax.axis);
   if (method == AxisMethod::base_apex) {

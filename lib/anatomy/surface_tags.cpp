@@ -119,8 +119,8 @@ SurfaceMap tag_surfaces_from_geometry(const TetMesh& mesh, const GeometryTagPara
     int hits = 0;
     for (const Vec3& dir : dirs) {
       for (double d = 2 * mean_edge; d <= p.max_cavity_width_mm; d += step) {
-        const auto hit = grid.nearest(fr.centroid[t] + d * dir);
-        if (hit.distance < 0.75 * mean_edge && fr.normal[hit.index].dot(dir) < 0) {
+        const auto hit = grid.nearest_within(fr.centroid[t] + d * dir, 0.75 * mean_edge);
+        if (hit.index >= 0 && fr.normal[hit.index].dot(dir) < 0) {
           ++hits;
           break;
         }

@@ -40,12 +40,17 @@ Eigen::Vector3i PointGrid::cell_of(const Vec3& p) const {
   return c;
 }
 
-PointGrid::Hit PointGrid::nearest(const Vec3& q) const {
+PointGrid::Hit PointGrid::nearest_within(const Vec3& q, double radius) const {
   const Eigen::Vector3i c0 = cell_of(q);
   // Distance from q to the grid box: rings closer than this hold nothing.
   Hit best;
-  double best2 = std::numeric_limits<double>::infinity();
-  const int max_ring = dims_.maxCoeff();
+  double best2 = radius < std::numeric_limits<double>::infinity() ? radius * radius : radius;
+  // Cells beyond this ring are all farther than `radius` (q may lie outside the grid box).
+  const Vec3 outside = ((origin_ - q).cwiseMax(q - (origin_ + cell_ * dims_.cast<double>()))).cwiseMax(0.0);
+  if (outside.norm() > radius) return {-1, std::numeric_limits<double>::infinity()};
+  const int max_ring = radius < std::numeric_limits<double>::infinity()
+                           ? std::min(dims_.maxCoeff(), static_cast<int>(std::ceil(radius / cell_)) + 1)
+                           : dims_.maxCoeff();
   for (int ring = 0; ring <= max_ring; ++ring) {
     // Lower bound of the distance from q to any cell of this ring.
     if (ring > 0) {
@@ -71,6 +76,7 @@ PointGrid::Hit PointGrid::nearest(const Vec3& q) const {
           }
         }
   }
+  if (best.index < 0) return {-1, std::numeric_limits<double>::infinity()};
   best.distance = std::sqrt(best2);
   return best;
 }

@@ -4,6 +4,7 @@
 // point can exist).
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/types.h"
@@ -20,7 +21,10 @@ class PointGrid {
     double distance = 0;      ///< its distance (mm)
   };
   /// The nearest point of the set to `q`.
-  Hit nearest(const Vec3& q) const;
+  Hit nearest(const Vec3& q) const { return nearest_within(q, std::numeric_limits<double>::infinity()); }
+  /// The nearest point within `radius` (mm) of `q`, or index -1 (distance infinity) if none:
+  /// cheap far from the set, where nearest() has to search far.
+  Hit nearest_within(const Vec3& q, double radius) const;
 
  private:
   Eigen::Vector3i cell_of(const Vec3& p) const;

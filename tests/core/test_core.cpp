@@ -87,3 +87,23 @@ TEST(PointGrid, NearestMatchesBruteForce) {
 }
 
 }  // namespace proheart
+
+namespace proheart {
+
+TEST(PointGrid, NearestWithinARadius) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-20, 20);
+  Points P(400, 3);
+  for (Eigen::Index i = 0; i < P.rows(); ++i) P.row(i) << u(rng), u(rng), u(rng);
+  const PointGrid grid(P);
+  for (int q = 0; q < 300; ++q) {
+    const Vec3 x(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    const double r = 0.5 + std::abs(u(rng)) / 4;
+    const double best = (P.rowwise() - x.transpose()).rowwise().norm().minCoeff();
+    const auto hit = grid.nearest_within(x, r);
+    if (best <= r) EXPECT_NEAR(hit.distance, best, 1e-12);
+    else EXPECT_EQ(hit.index, -1);
+  }
+}
+
+}  // namespace proheart

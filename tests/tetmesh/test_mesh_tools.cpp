@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "surface/surface_measures.h"
+
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -38,7 +40,8 @@ Labels3 shell_labels() {
 
 TEST(TetraFromSurface, SphereToVtuReadByMeshio) {
   const auto dir = test::temp_dir();
-  write_surface(test::sphere(3, 10), dir / "sphere.ply");
+  const TriMesh sphere = test::sphere(3, 10);
+  write_surface(sphere, dir / "sphere.ply");
   const auto r = run_tool("tetra-from-surface", q(dir / "sphere.ply") + " " + q(dir / "sphere.vtu") +
                                                     " --cell-size 2 --facet-size 2 --facet-distance 0.2 --quality " +
                                                     q(dir / "quality.json"));
@@ -61,7 +64,9 @@ print(len(t), det.min() > 0, det.sum() / 6, q['quality']['tets'], q['quality']['
   in >> n >> positive >> vol >> nq >> inverted;
   EXPECT_GT(n, 100);
   EXPECT_EQ(positive, "True");
-  EXPECT_NEAR(vol, 4.0 / 3.0 * kPi * 1000, 0.03 * vol);
+  // The domain is the input polyhedron (not the analytic sphere): Mesh_3 approximates it within
+  // the facet distance, so the volumes differ by at most area x facet distance.
+  EXPECT_NEAR(vol, signed_volume(sphere), surface_area(sphere) * 0.2);
   EXPECT_EQ(nq, n);
   EXPECT_EQ(inverted, 0);
 }
