@@ -18,7 +18,11 @@ namespace proheart {
 namespace fs = std::filesystem;
 
 namespace {
-const fs::path kCase = "/work/shared/data/sunnybrook-SCD0000301";
+// The real case lives in shared/, beside the checkout (CI lays a copy of it there).
+const fs::path kCase = [] {
+  const fs::path beside = test::source_dir().parent_path() / "shared" / "data" / "sunnybrook-SCD0000301";
+  return fs::exists(beside) ? beside : fs::path("/work/shared/data/sunnybrook-SCD0000301");
+}();
 }
 
 TEST(DicomSeries, SunnybrookMatchesItsNifti) {
