@@ -8,12 +8,17 @@
 //   truth.json           per-frame times, LV/RV volumes, EF, ED/ES frames, rotations, geometry,
 //                        all phantom parameters, the effective options, and the surface files
 //   surfaces/frame_NNN_{lv_endo,rv_endo,epi,base,lv_cavity,rv_cavity}.obj
+//   series.h5 + .xdmf    with --motion-of MODEL.h5: the phantom's exact motion applied to the
+//                        nodes of a heart model meshed from its ED frame, at the truth's frame
+//                        times (the exact input of heart-report; truth.json is its truth)
 //
 // Sample runs:
 //   make-phantom --out /tmp/ph --static --spacing 1.5 1.5 1.5
 //   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
 //   make-phantom --out /tmp/spect --modality spect --spacing 4.5 4.5 4.5 --frames 8
 //   make-phantom --out /tmp/p2 --params my_heart.json --static --time 370   (ES)
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out /tmp/m
+//   make-phantom --out /tmp/motion --modality labels --frames 20 --motion-of /tmp/m/heart.h5
 //
 // Exit status 2 on bad input (unknown or impossible parameters, bad options).
 
@@ -30,6 +35,8 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "image/image_io.h"
+#include "io/heart_model_io.h"
+#include "io/time_series.h"
 #include "phantom/phantom.h"
 #include "phantom/phantom_render.h"
 #include "phantom/phantom_truth.h"
@@ -73,6 +80,11 @@ int main(int argc, char** argv) {
   app.add_option("--margin", margin, "Margin (mm) around the ED heart");
   app.add_option("--surface-edge", surface_edge, "Edge length (mm) of the truth surface meshes");
   app.add_flag("--no-surfaces", no_surfaces, "Do not write the truth surfaces");
+  std::string motion_of;
+  app.add_option("--motion-of", motion_of,
+                 "Heart model (.h5) meshed from the ED frame: write series.h5 with the phantom's exact "
+                 "motion of its nodes")
+      ->check(CLI::ExistingFile);
   app.add_flag("--int16", int16, "Round intensities to integers: int16 voxels for --static, "
                                  "integer-valued float32 for 4D (smaller files)");
 
@@ -162,12 +174,31 @@ int main(int argc, char** argv) {
         truth["frames"][k]["surfaces"] = files;
       }
     }
+    // 4. Exact motion of a model's nodes.
+    if (!motion_of.empty()) {
+      require_not_an_input(out / "series.h5", {motion_of});
+      const HeartModel model = read_heart_model(motion_of);
+      TimeSeries series;
+      series.mesh = model.mesh;
+      series.times_ms = times;
+      for (double t : times) {
+        Points u(model.mesh.point_count(), 3);
+        for (Eigen::Index i = 0; i < u.rows(); ++i) {
+          const Vec3 X = model.mesh.points.row(i).transpose();
+          u.row(i) = (ph.forward(X, t) - X).transpose();
+        }
+        series.displacement.push_back(std::move(u));
+      }
+      series.metadata = {{"source", "make-phantom exact motion"}, {"model", motion_of}, {"truth", "truth.json"}};
+      write_time_series(series, out / "series.h5");
+      truth["series"] = "series.h5";
+    }
     {
       AtomicFile f(out / "truth.json");
       std::ofstream(f.temp_path()) << truth.dump(2) << '\n';
       f.commit();
     }
-    // 4. Summary.
+    // 5. Summary.
     const auto& s = truth["summary"];
     std::cout << "make-phantom: " << (is_static ? "static" : std::to_string(times.size()) + " frames") << " "
               << modality_name << " " << geom.dims.x() << "x" << geom.dims.y() << "x" << geom.dims.z() << " @ "
