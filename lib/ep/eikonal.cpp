@@ -13,47 +13,60 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// min over y in the simplex spanned by x_j (j < k, k = 1..3) of T(y) + |x - y|_Minv, with T linear.
-// X: columns are x_j - x (vectors from the target to the known vertices), Tj their times.
-double local_update(const Mat3& Minv, const Vec3* e, const double* Tj, int k) {
-  if (k == 1) return Tj[0] + std::sqrt(e[0].dot(Minv * e[0]));
-  // Parametrise y = x_0 + E lambda, E = [x_1 - x_0, ...], a = x - x_0 = -e[0]. Stationarity
-  // gives lambda = G^-1 (b - q d) with G = E^T Minv E, b = E^T Minv a, d = T_j - T_0 and
-  // q = |x - y|_Minv = |w0|_Minv / sqrt(1 - d^T G^-1 d), w0 = a - E G^-1 b.
-  const Vec3 a = -e[0];
-  if (k == 2) {
-    const Vec3 E = e[1] - e[0];
-    const Vec3 ME = Minv * E;
-    const double G = E.dot(ME), b = a.dot(ME), d = Tj[1] - Tj[0];
+// Symmetric 3x3 metric stored as xx, xy, xz, yy, yz, zz.
+struct Metric {
+  double m[6];
+  double dot(const double* a, const double* b) const {
+    return a[0] * (m[0] * b[0] + m[1] * b[1] + m[2] * b[2]) + a[1] * (m[1] * b[0] + m[3] * b[1] + m[4] * b[2]) +
+           a[2] * (m[2] * b[0] + m[4] * b[1] + m[5] * b[2]);
+  }
+};
+
+// Local solver of one tet for target x from the known vertices p0 (the node just finalised or
+// improved), p1, p2 (either may be missing): the minimum over y in the simplex they span of
+// T(y) + |x - y|_M, with T linear on it and |v|_M = sqrt(v^T M v), M = V^-1 the tet's metric.
+// With y = p0 + E lambda, E = [p1 - p0, p2 - p0], a = x - p0, G = E^T M E, b = E^T M a,
+// d = (T1 - T0, T2 - T0), stationarity gives lambda = G^-1 (b - q d) with
+// q = |x - y|_M = sqrt((a^T M a - b^T G^-1 b) / (1 - d^T G^-1 d)). The objective is convex in
+// lambda, so an interior stationary point of the face is its minimum; otherwise the minimum is
+// on an edge (same formula, one column), or at a vertex. Only the sub-simplices containing p0
+// are tried here: the others were tried when their own vertices were last improved.
+struct LocalSolve {
+  const Metric& M;
+  double a[3], e1[3], e2[3];
+  double aa = 0;
+
+  double vertex(double T0) const { return T0 + std::sqrt(aa); }
+
+  // Edge p0 -> p0 + e: lambda in [0, 1]; +inf if the stationary point is outside.
+  double edge(const double* e, double T0, double T1) const {
+    const double G = M.dot(e, e), b = M.dot(e, a), d = T1 - T0;
     if (!(G > 0)) return kInf;
     const double v2 = d * d / G;
     if (!(v2 < 1.0)) return kInf;
-    const Vec3 w0 = a - E * (b / G);
-    const double q = std::sqrt(std::max(0.0, w0.dot(Minv * w0)) / (1.0 - v2));
+    const double q = std::sqrt(std::max(0.0, aa - b * b / G) / (1.0 - v2));
     const double lam = (b - q * d) / G;
-    if (lam < -1e-12 || lam > 1 + 1e-12) return kInf;
-    return Tj[0] + d * lam + q;
+    if (lam < 0.0 || lam > 1.0) return kInf;
+    return T0 + d * lam + q;
   }
-  Eigen::Matrix<double, 3, 2> E;
-  E.col(0) = e[1] - e[0];
-  E.col(1) = e[2] - e[0];
-  const Eigen::Matrix<double, 3, 2> ME = Minv * E;
-  const Eigen::Matrix2d G = E.transpose() * ME;
-  const double det = G.determinant();
-  if (!(det > 1e-300)) return kInf;
-  const Eigen::Matrix2d Gi = G.inverse();
-  const Eigen::Vector2d b = ME.transpose() * a;
-  const Eigen::Vector2d d(Tj[1] - Tj[0], Tj[2] - Tj[0]);
-  const Eigen::Vector2d Gb = Gi * b, Gd = Gi * d;
-  const double v2 = d.dot(Gd);
-  if (!(v2 < 1.0)) return kInf;  // the front would cross the face faster than the local speed
-  const Vec3 w0 = a - E * Gb;
-  const double q = std::sqrt(std::max(0.0, w0.dot(Minv * w0)) / (1.0 - v2));
-  const Eigen::Vector2d lam = Gb - q * Gd;
-  const double tol = -1e-12;
-  if ((lam.array() < tol).any() || lam.sum() > 1.0 - tol) return kInf;
-  return Tj[0] + d.dot(lam) + q;
-}
+
+  // Face: +inf if the stationary point is outside the triangle.
+  double face(double T0, double T1, double T2) const {
+    const double G11 = M.dot(e1, e1), G12 = M.dot(e1, e2), G22 = M.dot(e2, e2);
+    const double b1 = M.dot(e1, a), b2 = M.dot(e2, a);
+    const double det = G11 * G22 - G12 * G12;
+    if (!(det > 1e-14 * G11 * G22)) return kInf;
+    const double d1 = T1 - T0, d2 = T2 - T0;
+    const double gb1 = (G22 * b1 - G12 * b2) / det, gb2 = (G11 * b2 - G12 * b1) / det;
+    const double gd1 = (G22 * d1 - G12 * d2) / det, gd2 = (G11 * d2 - G12 * d1) / det;
+    const double v2 = d1 * gd1 + d2 * gd2;
+    if (!(v2 < 1.0)) return kInf;  // the front would cross the face faster than the local speed
+    const double q = std::sqrt(std::max(0.0, aa - (b1 * gb1 + b2 * gb2)) / (1.0 - v2));
+    const double l1 = gb1 - q * gd1, l2 = gb2 - q * gd2;
+    if (l1 < 0.0 || l2 < 0.0 || l1 + l2 > 1.0) return kInf;
+    return T0 + d1 * l1 + d2 * l2 + q;
+  }
+};
 
 }  // namespace
 
@@ -69,10 +82,20 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
   PROHEART_REQUIRE(p.tet_scale.empty() || static_cast<Eigen::Index>(p.tet_scale.size()) == m, src,
                    "tet_scale", "expected " << m << " values");
   PROHEART_REQUIRE(!p.sources.empty(), src, "sources", "no activation source");
-  // Per-tet metric Minv = V^-1 (ms^2/mm^2); a zero scale marks a blocked tet.
-  std::vector<Mat3> metric(static_cast<std::size_t>(m));
+  // Flat copies: tets (4 ints), points (3 doubles), per-tet metric M = V^-1 (ms^2/mm^2); a zero
+  // scale marks a blocked tet (never used by the local solver).
+  std::vector<int> tet(static_cast<std::size_t>(4 * m));
+  std::vector<double> pts(static_cast<std::size_t>(3 * n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) pts[static_cast<std::size_t>(3 * i + c)] = mesh.points(i, c);
+  std::vector<Metric> metric(static_cast<std::size_t>(m));
   std::vector<char> blocked(static_cast<std::size_t>(m), 0);
   for (Eigen::Index t = 0; t < m; ++t) {
+    for (int a = 0; a < 4; ++a) {
+      const int v = mesh.tets(t, a);
+      PROHEART_REQUIRE(v >= 0 && v < n, src, "tets[" + std::to_string(t) + "]", "vertex out of range");
+      tet[static_cast<std::size_t>(4 * t + a)] = v;
+    }
     const double s = p.tet_scale.empty() ? 1.0 : p.tet_scale[static_cast<std::size_t>(t)];
     PROHEART_REQUIRE(std::isfinite(s) && s >= 0, src, "tet_scale[" + std::to_string(t) + "]",
                      "must be finite and >= 0, got " << s);
@@ -81,36 +104,43 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
       continue;
     }
     const double c2 = p.cv_mm_per_ms * p.cv_mm_per_ms * s;
+    Mat3 Mt;
     if (p.fibres.rows() == 0) {
-      metric[static_cast<std::size_t>(t)] = Mat3::Identity() / c2;
+      Mt = Mat3::Identity() / c2;
     } else {
       const Vec3 f = p.fibres.row(t).transpose();
       const double len = f.norm();
       PROHEART_REQUIRE(std::isfinite(len) && std::abs(len - 1.0) <= 1e-3, src,
                        "fibres[" + std::to_string(t) + "]",
                        "fibre of tet " << t << " must be a finite unit vector, |f| = " << len);
-      const Mat3 ff = f * f.transpose();
-      metric[static_cast<std::size_t>(t)] = (ff + (Mat3::Identity() - ff) / p.r) / c2;
+      const Mat3 ff = f * f.transpose() / f.squaredNorm();
+      Mt = (ff + (Mat3::Identity() - ff) / p.r) / c2;
     }
+    Metric& mt = metric[static_cast<std::size_t>(t)];
+    mt.m[0] = Mt(0, 0), mt.m[1] = Mt(0, 1), mt.m[2] = Mt(0, 2), mt.m[3] = Mt(1, 1), mt.m[4] = Mt(1, 2),
+    mt.m[5] = Mt(2, 2);
   }
-  // Node -> tets (CSR).
-  std::vector<int> start(static_cast<std::size_t>(n) + 1, 0), adj(static_cast<std::size_t>(4 * m));
+  // Node -> unblocked tets (CSR).
+  std::vector<int> start(static_cast<std::size_t>(n) + 1, 0);
   for (Eigen::Index t = 0; t < m; ++t)
-    for (int a = 0; a < 4; ++a) {
-      const int v = mesh.tets(t, a);
-      PROHEART_REQUIRE(v >= 0 && v < n, src, "tets[" + std::to_string(t) + "]", "vertex out of range");
-      ++start[static_cast<std::size_t>(v) + 1];
-    }
+    if (!blocked[static_cast<std::size_t>(t)])
+      for (int a = 0; a < 4; ++a) ++start[static_cast<std::size_t>(tet[static_cast<std::size_t>(4 * t + a)]) + 1];
   for (Eigen::Index i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<int> adj(static_cast<std::size_t>(start[n]));
   {
     std::vector<int> fill(start.begin(), start.end() - 1);
     for (Eigen::Index t = 0; t < m; ++t)
-      for (int a = 0; a < 4; ++a) adj[static_cast<std::size_t>(fill[mesh.tets(t, a)]++)] = static_cast<int>(t);
+      if (!blocked[static_cast<std::size_t>(t)])
+        for (int a = 0; a < 4; ++a) adj[static_cast<std::size_t>(fill[tet[static_cast<std::size_t>(4 * t + a)]]++)] = static_cast<int>(t);
   }
 
   std::vector<double> T(static_cast<std::size_t>(n), kInf);
+  // Binary heap of (time, node) with lazy deletion: an improved node is pushed again and its
+  // stale entries are skipped when popped.
   using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  std::vector<Item> storage;
+  storage.reserve(static_cast<std::size_t>(4 * n));
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap(std::greater<Item>(), std::move(storage));
   for (std::size_t s = 0; s < p.sources.size(); ++s) {
     PROHEART_REQUIRE(std::isfinite(p.sources[s].time_ms), src, "sources[" + std::to_string(s) + "]",
                      "time must be finite");
@@ -124,55 +154,49 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
     }
   }
   EikonalResult R;
-  // Re-push a node only for an improvement above 1e-6 ms (+ 1e-9 relative): the anisotropic
-  // local solver is not causal, so without it a node is corrected again and again by amounts
-  // far below any meaningful accuracy.
-  const double abs_tol = 1e-6, rel = 1e-9;
+  // Label-correcting fast marching: the anisotropic local solver is not causal (a node can be
+  // improved after it was popped, through a face whose other vertices come later), so an
+  // improved node goes back into the heap. Improvements below `tol` (ms) are not propagated:
+  // without that threshold a node would be corrected again and again by round-off amounts.
+  const double tol = 1e-9;
+  long pops = 0;
   while (!heap.empty()) {
     const auto [tv, v] = heap.top();
     heap.pop();
     if (tv > T[v]) continue;  // stale entry
-    // Update the other vertices of every tet around v, using the current times of the tet.
+    ++pops;
+    const double* pv = &pts[static_cast<std::size_t>(3 * v)];
     for (int q = start[v]; q < start[v + 1]; ++q) {
       const int t = adj[q];
-      if (blocked[t]) continue;
+      const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
       for (int a = 0; a < 4; ++a) {
-        const int x = mesh.tets(t, a);
+        const int x = tv4[a];
         if (x == v) continue;
-        const Vec3 px = mesh.points.row(x).transpose();
-        // Known vertices of the tet other than x, including v.
-        int idx[3];
-        int kk = 0;
+        // The two vertices of the tet other than x and v, and whether they have a time.
+        int w[2], nw = 0;
         for (int b = 0; b < 4; ++b)
-          if (b != a && std::isfinite(T[mesh.tets(t, b)])) idx[kk++] = mesh.tets(t, b);
-        double best = T[x];
-        Vec3 e[3];
-        double tj[3];
-        // All subsets of the known vertices containing v: vertex v, edges (v, w), face.
-        int others[2];
-        int no = 0;
-        for (int j = 0; j < kk; ++j)
-          if (idx[j] != v) others[no++] = idx[j];
-        auto eval = [&](const int* ids, int k) {
-          for (int j = 0; j < k; ++j) {
-            e[j] = mesh.points.row(ids[j]).transpose() - px;
-            tj[j] = T[ids[j]];
-          }
-          best = std::min(best, local_update(metric[t], e, tj, k));
-          ++R.updates;
-        };
-        int ids[3] = {v, 0, 0};
-        eval(ids, 1);
-        for (int j = 0; j < no; ++j) {
-          ids[1] = others[j];
-          eval(ids, 2);
+          if (tv4[b] != x && tv4[b] != v) w[nw++] = tv4[b];
+        const double* px = &pts[static_cast<std::size_t>(3 * x)];
+        LocalSolve L{metric[static_cast<std::size_t>(t)], {}, {}, {}};
+        for (int c = 0; c < 3; ++c) L.a[c] = px[c] - pv[c];
+        L.aa = L.M.dot(L.a, L.a);
+        const double T0 = T[v], T1 = T[w[0]], T2 = T[w[1]];
+        const bool k1 = T1 < kInf, k2 = T2 < kInf;
+        for (int c = 0; c < 3; ++c) {
+          L.e1[c] = pts[static_cast<std::size_t>(3 * w[0] + c)] - pv[c];
+          L.e2[c] = pts[static_cast<std::size_t>(3 * w[1] + c)] - pv[c];
         }
-        if (no == 2) {
-          ids[1] = others[0];
-          ids[2] = others[1];
-          eval(ids, 3);
+        double best = kInf;
+        ++R.updates;
+        if (k1 && k2) best = L.face(T0, T1, T2);
+        if (best == kInf) {
+          // The face's minimum (if any) is on its boundary: the edges through v, then v.
+          const double b1 = k1 ? L.edge(L.e1, T0, T1) : kInf;
+          const double b2 = k2 ? L.edge(L.e2, T0, T2) : kInf;
+          best = std::min(b1, b2);
+          if (best == kInf) best = L.vertex(T0);
         }
-        if (best < T[x] - abs_tol - rel * best || (std::isinf(T[x]) && std::isfinite(best))) {
+        if (best < T[x] - tol) {
           T[x] = best;
           heap.emplace(best, x);
         }
@@ -181,6 +205,7 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
   }
   R.activation_ms.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) R.activation_ms[i] = std::isfinite(T[i]) ? T[i] : -1.0;
+  R.pops = pops;
   R.wall_ms = watch.elapsed_ms();
   return R;
 }

@@ -4,7 +4,9 @@
 // cv * sqrt(r_v) across it). Solved by a label-correcting fast-marching method: a heap of
 // tentative times, and the local tet solver (vertex, edge and face updates with the metric
 // V^-1, exact for linear T on the face) re-run for the neighbours of each node popped, until no
-// time decreases. Nodes only reached through tets of zero speed stay unreached (-1).
+// time decreases by more than 1e-9 ms. Nodes only reached through tets of zero speed stay
+// unreached (-1). Cost: O(#N log #N) heap work plus ~72 local solves per pop (the tets around
+// a node); no allocation in the loop.
 
 #include <string>
 #include <vector>
@@ -28,7 +30,8 @@ struct EikonalParams {
 
 struct EikonalResult {
   std::vector<double> activation_ms;  ///< #N activation time (ms), -1 if unreached
-  long updates = 0;                   ///< local solves done
+  long updates = 0;                   ///< local tet solves done
+  long pops = 0;                      ///< heap pops that (re)finalised a node (>= #N reached)
   double wall_ms = 0;
 };
 

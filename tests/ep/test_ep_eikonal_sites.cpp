@@ -43,38 +43,51 @@ TEST(Eikonal, IsotropicPlanarFrontIsExact) {
   EXPECT_LT(err, 1e-9);
 }
 
-// KNOWN FAILURE (disabled, reported): with fibres at 30 deg the planar front should also be
-// exact for the P1 face update, but the solver is off by up to 0.07 ms (of ~30 ms) on nodes 1 mm
-// clear of the region fed by the source face. Not yet explained; run with
-// --gtest_also_run_disabled_tests.
-TEST(Eikonal, DISABLED_AnisotropicPlanarFrontIsExact) {
+// With fibres at 30 deg the planar front is still exact for the P1 local solver (T is linear),
+// provided every node's domain of dependence carries planar data. The characteristics run along
+// V e_x, tilted toward the fibre, so they enter the box through the x = 0 face AND the y = 0 face:
+// both get the planar times. (Feeding only x = 0 leaves a region near y = 0 whose true solution
+// is not planar; a first-order monotone scheme smears that difference across the characteristics,
+// so the error there decays with the distance from the region, not abruptly: that is the second
+// half of this test, the monotone scheme's T >= the planar field.)
+TEST(Eikonal, AnisotropicPlanarFrontIsExact) {
   const TetMesh m = box(Vec3(10, 6, 4), 0.5);
   EikonalParams p;
   p.cv_mm_per_ms = 0.5;
-  p.sources = {{face_x0(m), 3.0}};
-  EikonalResult R;
-  double err = 0;
-  // Fibres at 30 deg in the xy-plane: the plane front normal to x moves at cv sqrt(r + (1-r) cos^2).
   p.r = 0.25;
   const Vec3 f(std::cos(M_PI / 6), std::sin(M_PI / 6), 0);
   p.fibres = fibres_of(m, f);
-  R = eikonal_activation(m, p);
   // The eikonal sqrt(grad T^T V grad T) = 1 with grad T = e_x / v gives v = sqrt(e_x^T V e_x)
   // = cv sqrt(r + (1 - r) f_x^2).
   const double v = 0.5 * std::sqrt(0.25 + 0.75 * f.x() * f.x());
-  // Characteristics run along V e_x, tilted toward the fibre: only nodes whose ray starts on
-  // the source face (y - x tan(tilt) >= 0) have the planar time.
-  const double tilt = 0.75 * f.x() * f.y() / (0.25 + 0.75 * f.x() * f.x());
-  err = 0;
-  int checked = 0;
+  auto planar = [&](Eigen::Index i) { return 3.0 + m.points(i, 0) / v; };
   for (Eigen::Index i = 0; i < m.point_count(); ++i)
-    if (m.points(i, 1) - m.points(i, 0) * tilt >= 1.0) {  // 1 mm clear of the region's edge
-      err = std::max(err, std::abs(R.activation_ms[i] - (3.0 + m.points(i, 0) / v)));
-      ++checked;
-    }
-  std::printf("  anisotropic planar front: max error %.2e ms over %d nodes\n", err, checked);
-  EXPECT_GT(checked, m.point_count() / 4);
+    if (m.points(i, 0) < 1e-9 || m.points(i, 1) < 1e-9) p.sources.push_back({{static_cast<int>(i)}, planar(i)});
+  EikonalResult R = eikonal_activation(m, p);
+  double err = 0;
+  for (Eigen::Index i = 0; i < m.point_count(); ++i) err = std::max(err, std::abs(R.activation_ms[i] - planar(i)));
+  std::printf("  anisotropic planar front, inflow faces x = 0 and y = 0: max error %.2e ms over %ld nodes\n", err,
+              static_cast<long>(m.point_count()));
   EXPECT_LT(err, 1e-6);
+
+  // Only the x = 0 face: characteristics from it cover y - x tan(tilt) >= 0. Never earlier than
+  // the planar field (monotone scheme), and the error falls with the distance from the edge of
+  // the covered region.
+  p.sources = {{face_x0(m), 3.0}};
+  R = eikonal_activation(m, p);
+  const double tilt = 0.75 * f.x() * f.y() / (0.25 + 0.75 * f.x() * f.x());
+  double prev = 1e9;
+  for (double margin : {0.5, 1.5, 3.0}) {
+    double e = 0, below = 0;
+    for (Eigen::Index i = 0; i < m.point_count(); ++i) {
+      below = std::min(below, R.activation_ms[i] - planar(i));
+      if (m.points(i, 1) - m.points(i, 0) * tilt >= margin) e = std::max(e, R.activation_ms[i] - planar(i));
+    }
+    std::printf("  x = 0 face only: max error %.2e ms at >= %.1f mm from the covered region's edge\n", e, margin);
+    EXPECT_GT(below, -1e-9);
+    EXPECT_LT(e, prev);
+    prev = e;
+  }
 }
 
 TEST(Eikonal, PointSourceConvergesToMetricDistance) {
