@@ -31,6 +31,14 @@ EpScheme parse_scheme(const std::string& name, const std::string& source) {
                        "\" (expected forward_euler, rk4, semi_implicit or strang)");
 }
 
+std::string linear_solver_name(EpLinearSolver s) { return s == EpLinearSolver::cg ? "cg" : "cholmod"; }
+
+EpLinearSolver parse_linear_solver(const std::string& name, const std::string& source) {
+  if (name == "cg") return EpLinearSolver::cg;
+  if (name == "cholmod") return EpLinearSolver::cholmod;
+  throw InputError(source, "linear_solver", "unknown linear solver \"" + name + "\" (expected cg or cholmod)");
+}
+
 double explicit_stable_step(double lambda, const AlievPanfilovParams& model, EpScheme scheme) {
   const double L = reaction_stiffness_bound(model);
   switch (scheme) {
@@ -85,15 +93,17 @@ MonodomainSolver::MonodomainSolver(const TetMesh& mesh, const MonodomainParams& 
       break;
     }
     case EpScheme::semi_implicit:
-      solver_ = std::make_unique<SparseSpdSolver>(SparseMatrix(Mdiag + dt * K),
-                                                  SparseSpdSolver::Backend::automatic, "M + dt K");
+    case EpScheme::strang: {
+      const bool si = p.scheme == EpScheme::semi_implicit;
+      const SparseMatrix A = si ? SparseMatrix(Mdiag + dt * K) : SparseMatrix(Mdiag + p.theta * dt * K);
+      const std::string what = si ? "M + dt K" : "M + theta dt K";
+      if (p.linear_solver == EpLinearSolver::cg)
+        cg_ = std::make_unique<JacobiPcg>(A, 1e-9, 1000, what);
+      else
+        solver_ = std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic, what);
+      if (!si) rhs_b_ = SparseMatrixRM(Mdiag - (1.0 - p.theta) * dt * K);
       break;
-    case EpScheme::strang:
-      solver_ = std::make_unique<SparseSpdSolver>(SparseMatrix(Mdiag + p.theta * dt * K),
-                                                  SparseSpdSolver::Backend::automatic,
-                                                  "M + theta dt K");
-      rhs_b_ = SparseMatrixRM(Mdiag - (1.0 - p.theta) * dt * K);
-      break;
+    }
   }
   PROHEART_DEBUG("monodomain: " << describe());
 }
@@ -113,6 +123,7 @@ std::string MonodomainSolver::describe() const {
      << ", ms/unit " << p_.units.ms_per_unit << ", lambda_max(M^-1 K) " << lambda_
      << "/unit, explicit bound rk4 " << stable_dt_ms(EpScheme::rk4) << " ms";
   if (solver_) os << ", solver " << solver_->backend_name();
+  if (cg_) os << ", solver Jacobi-preconditioned CG (warm start)";
   return os.str();
 }
 
@@ -206,6 +217,13 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       }
   };
 
+  // u <- A^-1 rhs (semi_implicit, strang): CG warm-started from the current u, or the factor.
+  const long cg_before = cg_ ? cg_->total_iterations() : 0, cg_solves_before = cg_ ? cg_->solves() : 0;
+  auto linear_solve = [&] {
+    if (cg_) cg_->solve(rhs, u);
+    else solver_->solve(rhs, u);
+  };
+
   double next_save = 0;
   auto save_frame = [&](double t_ms) {
     R.frame_times_ms.push_back(t_ms);
@@ -263,12 +281,12 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
         reaction(u, z, k1u, k1z, false);
         rhs = mass_.cwiseProduct(u + dt * k1u);
         z += dt * k1z;
-        solver_->solve(rhs, u);
+        linear_solve();
         break;
       case EpScheme::strang:
         react_ode(0.5 * dt);
         rhs.noalias() = rhs_b_ * u;
-        solver_->solve(rhs, u);
+        linear_solve();
         react_ode(0.5 * dt);
         break;
     }
@@ -311,6 +329,9 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
   if (progress) progress->finish();
   R.steps = nsteps;
   R.wall_ms = watch.elapsed_ms();
+  if (cg_ && cg_->solves() > cg_solves_before)
+    R.mean_linear_iterations = static_cast<double>(cg_->total_iterations() - cg_before) /
+                               static_cast<double>(cg_->solves() - cg_solves_before);
   for (Eigen::Index i = 0; i < n; ++i)
     if (R.activation_ms[i] >= 0 && R.repolarisation_ms[i] >= 0)
       R.apd_ms[i] = R.repolarisation_ms[i] - R.activation_ms[i];

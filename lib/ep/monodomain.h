@@ -11,12 +11,14 @@
 // Schemes (dt is the step of all of them):
 //   forward_euler  explicit; stable for dt < 2 / (lambda_max(M^-1 K) + L_reaction)
 //   rk4            the seed's explicit RK4; stable for dt < 2.785 / (lambda_max + L_reaction)
-//   semi_implicit  IMEX Euler: (M + dt K) u' = M (u + dt (f + I)), z explicit; M + dt K factored
-//                  once; the explicit reaction needs dt < 2 / L_reaction
+//   semi_implicit  IMEX Euler: (M + dt K) u' = M (u + dt (f + I)), z explicit; the explicit
+//                  reaction needs dt < 2 / L_reaction
 //   strang         Strang splitting: reaction half step (explicit midpoint sub-steps of at most
 //                  reaction_substep model units), diffusion step theta-scheme
-//                  (M + theta dt K) u' = (M - (1-theta) dt K) u factored once (theta = 1/2:
-//                  Crank-Nicolson), reaction half step
+//                  (M + theta dt K) u' = (M - (1-theta) dt K) u (theta = 1/2: Crank-Nicolson),
+//                  reaction half step
+// The implicit systems are solved by warm-started Jacobi-CG (default) or a factor computed once
+// (EpLinearSolver).
 // A step above an explicit bound is refused (InputError, field "dt_ms", with the safe step);
 // NaN, Inf or runaway values stop the run with a NumericalError naming the step and a smaller
 // step. No NaN is ever returned.
@@ -26,6 +28,7 @@
 
 #include "ep/aliev_panfilov.h"
 #include "fem/p1.h"
+#include "fem/jacobi_pcg.h"
 #include "fem/sparse_solver.h"
 
 namespace proheart {
@@ -44,6 +47,15 @@ struct Stimulus {
 };
 
 enum class EpScheme { forward_euler, rk4, semi_implicit, strang };
+/// Solver of the implicit diffusion systems (semi_implicit, strang).
+///   cg       Jacobi-preconditioned conjugate gradients warm-started from the current u
+///            (relative residual 1e-9): M + theta dt K is close to M, a few iterations per step
+///   cholmod  factored once (CHOLMOD simplicial LL^T, else Eigen's SimplicialLDLT), two
+///            triangular solves per step through the ~10x fill of the factor
+enum class EpLinearSolver { cg, cholmod };
+/// "cg" or "cholmod"; parse_linear_solver is its inverse (InputError otherwise).
+std::string linear_solver_name(EpLinearSolver s);
+EpLinearSolver parse_linear_solver(const std::string& name, const std::string& source = "scene");
 /// "forward_euler", "rk4", "semi_implicit", "strang".
 std::string scheme_name(EpScheme s);
 /// Inverse of scheme_name (also accepts "euler", "imex", "splitting"); InputError otherwise.
@@ -57,6 +69,7 @@ struct MonodomainParams {
   double dt_ms = 0.25;        ///< time step (ms)
   double theta = 0.5;         ///< strang: diffusion theta (0.5 Crank-Nicolson, 1 backward Euler)
   double reaction_substep = 0.05;  ///< strang: largest reaction sub-step (model units)
+  EpLinearSolver linear_solver = EpLinearSolver::cg;  ///< semi_implicit, strang
 };
 
 struct EpRunSettings {
@@ -80,6 +93,7 @@ struct EpResult {
   long steps = 0;
   double wall_ms = 0;                     ///< time spent stepping (ms)
   double max_abs_u = 0;                   ///< largest |u| seen (boundedness)
+  double mean_linear_iterations = 0;      ///< cg: mean iterations per implicit solve
 };
 
 class MonodomainSolver {
@@ -113,7 +127,8 @@ class MonodomainSolver {
   Eigen::VectorXd mass_;
   SparseMatrixRM minv_k_;  ///< -M^-1 K (explicit schemes), row-major for the mat-vec
   SparseMatrixRM rhs_b_;   ///< strang: M - (1 - theta) dt K
-  std::unique_ptr<SparseSpdSolver> solver_;
+  std::unique_ptr<SparseSpdSolver> solver_;  ///< cholmod
+  std::unique_ptr<JacobiPcg> cg_;            ///< cg (holds its work vectors: run() is not reentrant)
   double lambda_ = 0, lambda_upper_ = 0;
 };
 
