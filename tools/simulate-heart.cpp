@@ -13,7 +13,10 @@
 //     "dt_ms": 0.25, "duration_ms": 450,
 //     "apd_ms": 300,                    // sets ms per model unit from the 0D APD50 (or "ms_per_unit")
 //     "cv_mm_per_ms": 0.6, "r": 0.25,   // target along-fibre velocity, conductivity ratio
-//     "calibrate": true,                // calibrate d0 (along; r kept) on a cable of the mesh's mean edge length
+//     "cv_across_mm_per_ms": 0.3,       // target across-fibre velocity (default cv sqrt(r))
+//     "calibrate": true,                // calibrate d0 (along) and r (across) on cables of the
+//                                       // mesh's mean edge length, scheme and dt (aliev-panfilov)
+//     "linear_solver": "cg",            // cg (warm-started Jacobi CG) | cholmod (implicit schemes)
 //     "d0": 1.2,                        // explicit d0 (mm^2 per model unit): no calibration
 //     "default_sites": true,            // Durrer-like LV/RV endocardial sites from lv_endo/rv_endo
 //     "stimuli": [{"name": "s", "center": [x,y,z], "radius_mm": 5, "onset_ms": 0,
@@ -129,7 +132,8 @@ int main(int argc, char** argv) {
       }
     }
     check_keys(sc.j, {"ep_model", "scheme", "dt_ms", "duration_ms", "apd_ms", "ms_per_unit", "cv_mm_per_ms",
-                      "r", "calibrate", "d0", "default_sites", "stimuli", "pathologies", "outputs"},
+                      "cv_across_mm_per_ms", "r", "calibrate", "d0", "default_sites", "stimuli", "pathologies",
+                      "outputs", "linear_solver"},
                scene_path, "");
     const std::string ep_model = sc.get<std::string>("ep_model", "aliev-panfilov");
     PROHEART_REQUIRE(ep_model == "aliev-panfilov" || ep_model == "eikonal" || ep_model == "none", scene_path,
@@ -139,6 +143,10 @@ int main(int argc, char** argv) {
     const double cv = positive(sc.j, "cv_mm_per_ms", 0.6, scene_path, "");
     const double r = positive(sc.j, "r", 0.25, scene_path, "");
     PROHEART_REQUIRE(r <= 1, scene_path, "r", "conductivity ratio must be in (0, 1], got " << r);
+    const double cv_across = positive(sc.j, "cv_across_mm_per_ms", cv * std::sqrt(r), scene_path, "");
+    PROHEART_REQUIRE(cv_across <= cv, scene_path, "cv_across_mm_per_ms",
+                     "must not exceed cv_mm_per_ms (" << cv << "), got " << cv_across);
+    const EpLinearSolver linear_solver = parse_linear_solver(sc.get<std::string>("linear_solver", "cg"), scene_path);
     const EpScheme scheme = parse_scheme(sc.get<std::string>("scheme", "semi_implicit"), scene_path);
     json outputs = sc.get<json>("outputs", json::object());
     check_keys(outputs, {"save_interval_ms"}, scene_path, "outputs");
@@ -253,6 +261,7 @@ int main(int argc, char** argv) {
     summary["built"] = built;
     summary["ms_per_unit"] = ms_per_unit;
     summary["cv_target_mm_per_ms"] = cv;
+    summary["cv_across_target_mm_per_ms"] = cv_across;
     summary["r"] = r;
     Eigen::VectorXd act(mesh.point_count()), rep = Eigen::VectorXd::Constant(mesh.point_count(), -1),
         apd = Eigen::VectorXd::Constant(mesh.point_count(), -1);
@@ -262,7 +271,7 @@ int main(int argc, char** argv) {
     if (ep_model == "eikonal") {
       EikonalParams ep;
       ep.cv_mm_per_ms = cv;
-      ep.r = r;
+      ep.r = (cv_across / cv) * (cv_across / cv);  // velocity ratio squared (= r by default)
       ep.fibres = model.fibres;
       ep.tet_scale = tet_scale;
       for (const auto& s : stimuli) ep.sources.push_back({s.nodes, s.onset_ms});
@@ -281,6 +290,7 @@ int main(int argc, char** argv) {
       mp.units.ms_per_unit = ms_per_unit;
       mp.scheme = scheme;
       mp.dt_ms = dt_ms;
+      mp.linear_solver = linear_solver;
       mp.conductivity.r = r;
       mp.conductivity.fibres = model.fibres;
       mp.conductivity.tet_scale = tet_scale;
@@ -291,11 +301,13 @@ int main(int argc, char** argv) {
         CvCalibrationParams cp;
         cp.h = mean_edge_length(mesh);
         cp.target_cv_mm_per_ms = cv;
-        cp.target_cv_across_mm_per_ms = 0;  // along only: coarse meshes rarely reach the transverse target
+        cp.target_cv_across_mm_per_ms = cv_across;
         cp.ep = mp;
         cp.ep.conductivity.fibres.resize(0, 3);
         cp.ep.conductivity.tet_scale.clear();
-        PROHEART_INFO("calibrating d0 and r on a cable of h = " << cp.h << " mm, " << scheme_name(scheme) << ", dt " << dt_ms << " ms");
+        PROHEART_INFO("calibrating d0 and r on cables of h = " << cp.h << " mm for " << cv << " / " << cv_across
+                                                               << " mm/ms along / across, " << scheme_name(scheme)
+                                                               << ", dt " << dt_ms << " ms");
         const auto cal = calibrate_conduction(cp);
         mp.conductivity.d0 = cal.d0;
         mp.conductivity.r = cal.r;

@@ -2,8 +2,20 @@
 // Conduction-velocity calibration (after openCARP's tuneCV): a coarse P1 mesh slows (or
 // blocks) the ~1 mm wide upstroke of the model, so the conductivity that gives a target
 // velocity depends on the edge length h and the time step. For a given (h, scheme, dt) a cable
-// (a 1-cell-thick strip of structured tets, tetmesh/structured.h) is simulated and d0 (then r)
-// is iterated as d0 <- d0 (cv_target / cv_measured)^2 (cv ~ sqrt(d0)) until within tolerance.
+// (a 1-cell-thick strip of structured tets, tetmesh/structured.h) is simulated with the fibre
+// along it (the front sees D = d0) and across it (D = d0 r), and each D is searched in a bracket
+// (cv increases with D, and is 0 below the block threshold of the mesh) until the target is met.
+//
+// Why the transverse target needs its own search, and what the old "0 mm/ms across" was: the
+// transverse front sees D = d0 r, and on a coarse mesh it is much slower than the continuous
+// cv sqrt(r), or pinned (blocked) once D / h^2 falls below the lattice's propagation threshold.
+// At h = 2 mm with d0 calibrated along (1.58 mm^2/unit, Strang dt 0.25 ms) and the seed's
+// r = 0.25, the cable front across the fibres runs at 0.18 mm/ms instead of 0.3: it was not
+// blocked, but the former cable run (80 mm, cut at 0.8 APD) ended before the front reached the
+// far end and reported "blocked". At h = 3.9 mm (the sample heart mesh) r = 0.25 does block.
+// The search raises r until the coarse front moves at the target: r = 0.40 at h = 2 mm and
+// 0.54 at h = 3.9 mm for 0.6 / 0.3 mm/ms (tests/ep/test_ep_model.cpp, scripts/bench/results/
+// ep.md); r approaches the continuous (cv_across / cv_along)^2 as h shrinks (0.36 at 1.5 mm).
 
 #include <string>
 
@@ -13,7 +25,7 @@ namespace proheart {
 
 struct CableParams {
   double h = 0.5;            ///< edge length of the cable's cells (mm)
-  double length_mm = 0;      ///< cable length (mm); 0: max(40 h, 20 mm)
+  double length_mm = 0;      ///< cable length (mm); 0: max(20 h, 20 mm)
   bool across = false;       ///< fibres across the cable (measures the transverse velocity)
   MonodomainParams ep;       ///< model, units, d0/r, scheme, dt (fibres/scale are set here)
 };
@@ -21,7 +33,7 @@ struct CableParams {
 struct CableMeasurement {
   double cv_mm_per_ms = 0;   ///< velocity between 1/3 and 2/3 of the cable (0 if blocked)
   bool blocked = false;      ///< the front did not reach the far end
-  double front_ms = 0;       ///< simulated time used
+  double front_ms = 0;       ///< simulated time used (ms; the run stops when the far end fires)
 };
 
 /// Stimulates the x = 0 end of the cable and measures the front speed (mm/ms) from the
@@ -34,7 +46,7 @@ struct CvCalibrationParams {
   double target_cv_across_mm_per_ms = 0;  ///< across fibres (mm/ms); 0 = keep r
   MonodomainParams ep;             ///< scheme, dt, units, model, initial d0 and r
   double rel_tol = 0.005;          ///< stop when |cv - target| <= rel_tol * target
-  int max_iterations = 12;
+  int max_iterations = 16;     ///< cable runs per direction
 };
 
 struct CvCalibrationResult {
@@ -42,10 +54,11 @@ struct CvCalibrationResult {
   double r = 0;              ///< calibrated ratio
   double cv_along = 0, cv_across = 0;  ///< velocities measured with them (mm/ms)
   double d0_analytic = 0;    ///< d0 of the continuous bistable front for the target
-  int iterations = 0;
+  int iterations = 0;        ///< cable runs (both directions)
 };
 
-/// Throws InputError if the target cannot be reached (front blocked at every tried d0).
+/// Throws InputError (field "target_cv" or "target_cv_across") if the target cannot be reached
+/// (the front blocked or too slow at every diffusivity tried, up to r = 1 across).
 CvCalibrationResult calibrate_conduction(const CvCalibrationParams& params);
 
 }  // namespace proheart

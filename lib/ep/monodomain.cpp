@@ -163,6 +163,8 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
                      "period_ms must exceed duration_ms");
   }
   for (int i : st.probes) PROHEART_REQUIRE(i >= 0 && i < n_, src, "probes", "node " << i << " outside mesh");
+  for (int i : st.stop_when_activated)
+    PROHEART_REQUIRE(i >= 0 && i < n_, src, "stop_when_activated", "node " << i << " outside mesh");
 
   const AlievPanfilovParams& P = p_.model;
   const double T = p_.units.ms_per_unit;
@@ -325,9 +327,15 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       next_save += st.save_interval_ms;
     }
     if (progress && (step % 64 == 0)) progress->update(static_cast<std::size_t>(step));
+    if (!st.stop_when_activated.empty() &&
+        std::all_of(st.stop_when_activated.begin(), st.stop_when_activated.end(),
+                    [&](int i) { return R.activation_count[i] > 0; })) {
+      R.steps = step + 1;
+      break;
+    }
   }
   if (progress) progress->finish();
-  R.steps = nsteps;
+  if (R.steps == 0) R.steps = nsteps;
   R.wall_ms = watch.elapsed_ms();
   if (cg_ && cg_->solves() > cg_solves_before)
     R.mean_linear_iterations = static_cast<double>(cg_->total_iterations() - cg_before) /

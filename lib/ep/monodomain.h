@@ -78,6 +78,8 @@ struct EpRunSettings {
   double save_interval_ms = 0;     ///< > 0: store u every interval (frames); 0: none
   std::vector<int> probes;         ///< nodes whose u is recorded at every step
   bool progress = false;           ///< progress line on stderr
+  /// Stop early, once every one of these nodes has activated (empty: run for duration_ms).
+  std::vector<int> stop_when_activated;
 };
 
 /// Per-node maps in ms; -1 where the event did not happen within the run.

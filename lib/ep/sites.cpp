@@ -4,7 +4,6 @@
 #include <cmath>
 #include <set>
 
-#include <Eigen/Eigenvalues>
 
 #include "core/error.h"
 
@@ -58,84 +57,30 @@ std::vector<int> surface_nodes(const std::map<std::string, Triangles>& s, const 
   return {ids.begin(), ids.end()};
 }
 
-Vec3 centroid(const Points& P, const std::vector<int>& ids) {
-  Vec3 c = Vec3::Zero();
-  for (int i : ids) c += P.row(i).transpose();
-  return c / static_cast<double>(ids.size());
-}
-
 }  // namespace
 
-std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const std::map<std::string, Triangles>& surfaces,
+std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces, const LvAxes& ax,
                                          const DurrerSiteParams& p, const std::string& source) {
   const Points& P = mesh.points;
   const auto lv = surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
   const auto rv = surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
-  const Vec3 lvc = centroid(P, lv), rvc = centroid(P, rv);
-  // Long axis: the principal axis of the lv_endo nodes, oriented toward the base centroid if
-  // there is a base surface, else toward the wide end (the apex is the narrow end).
-  Vec3 apex, base;
-  Mat3 C = Mat3::Zero();
-  for (int i : lv) {
-    const Vec3 d = P.row(i).transpose() - lvc;
-    C += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Mat3> es(C);
-  Vec3 ax = es.eigenvectors().col(2);
-  const auto bit = surfaces.find("base");
-  if (bit != surfaces.end() && bit->second.rows() > 0) {
-    const Vec3 bc = centroid(P, surface_nodes(surfaces, "base", mesh.point_count(), source));
-    if ((bc - lvc).dot(ax) < 0) ax = -ax;
-  } else {
-    double lo = 1e300, hi = -1e300;
-    for (int i : lv) {
-      const double s = (P.row(i).transpose() - lvc).dot(ax);
-      lo = std::min(lo, s);
-      hi = std::max(hi, s);
-    }
-    int nlo = 0, nhi = 0;
-    for (int i : lv) {
-      const double s = (P.row(i).transpose() - lvc).dot(ax);
-      nlo += s < lo + 0.1 * (hi - lo);
-      nhi += s > hi - 0.1 * (hi - lo);
-    }
-    if (nhi < nlo) ax = -ax;
-  }
-  {
-    double lo = 1e300, hi = -1e300;
-    for (int i : lv) {
-      const double s = (P.row(i).transpose() - lvc).dot(ax);
-      lo = std::min(lo, s);
-      hi = std::max(hi, s);
-    }
-    apex = lvc + lo * ax;
-    base = lvc + hi * ax;
-  }
-  Vec3 axis = base - apex;
-  const double len = axis.norm();
+  PROHEART_REQUIRE(ax.has_rv, source, "surfaces/rv_endo",
+                   "the LV axes have no RV direction: cannot tell the septum");
+  const double len = ax.endo_length_mm;
   PROHEART_REQUIRE(len > 0, source, "surfaces/lv_endo", "degenerate LV (no long axis)");
-  axis /= len;
-  Vec3 septal = rvc - lvc;
-  septal -= septal.dot(axis) * axis;
-  PROHEART_REQUIRE(septal.norm() > 1e-9 * len, source, "surfaces/rv_endo",
-                   "the RV centroid lies on the LV axis: cannot tell the septum");
-  septal.normalize();
-  Vec3 anterior = p.anterior_hint - p.anterior_hint.dot(axis) * axis - p.anterior_hint.dot(septal) * septal;
-  if (anterior.norm() < 1e-6) anterior = axis.cross(septal);
-  anterior.normalize();
 
   auto place = [&](const std::vector<int>& nodes, double theta_deg, double h, const std::string& name,
                    const std::string& side, double onset) {
     const double th = theta_deg * M_PI / 180.0;
-    const Vec3 dir = std::cos(th) * septal + std::sin(th) * anterior;
-    const Vec3 on_axis = apex + h * len * axis;
-    // Endocardial node nearest the ray from the axis point in direction dir, near height h.
+    const Vec3 dir = std::cos(th) * ax.rv_direction + std::sin(th) * ax.anterior;
+    // Axial coordinate of the target: h = 0 at the endocardial apex, 1 at the base centre.
+    const double target = (1.0 - h) * len;
     double best = 1e300;
     int bi = nodes.front();
     for (int i : nodes) {
-      const Vec3 d = P.row(i).transpose() - on_axis;
-      const double along = d.dot(axis);
-      const Vec3 radial = d - along * axis;
+      const Vec3 x = P.row(i).transpose();
+      const double along = ax.axial(x) - target;
+      const Vec3 radial = (x - ax.base_center) - ax.axial(x) * ax.axis;
       const double rn = radial.norm();
       const double ang = rn > 0 ? std::acos(std::clamp(radial.dot(dir) / rn, -1.0, 1.0)) : M_PI;
       const double score = along * along / (len * len) + 0.25 * ang * ang;
@@ -156,6 +101,14 @@ std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const std::map<std
           place(lv, 45, 0.65, "lv_anterior_paraseptal", "lv", p.lv_onset_ms),
           place(lv, -45, 0.35, "lv_posterior_paraseptal", "lv", p.lv_onset_ms),
           place(rv, 60, 0.5, "rv_anterior", "rv", p.rv_onset_ms)};
+}
+
+std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,
+                                         const DurrerSiteParams& p, const std::string& source) {
+  // Name the model's missing surface before the axes do (they know no file name).
+  surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
+  surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
+  return durrer_sites(mesh, surfaces, compute_lv_axes(mesh.points, surfaces), p, source);
 }
 
 }  // namespace proheart

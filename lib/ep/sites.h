@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "anatomy/lv_axes.h"
 #include "ep/monodomain.h"
 #include "tetmesh/tet_mesh.h"
 
@@ -39,25 +40,26 @@ struct DurrerSiteParams {
   double rv_onset_ms = 5.0;      ///< RV site's onset (Durrer: the RV starts ~5-10 ms later)
   double duration_ms = 4.0;
   double amplitude = 1.0;        ///< du/dt per model time unit
-  /// World direction taken as anterior (NIfTI RAS+: +y). Only its component orthogonal to the
-  /// LV axis and the septal direction matters; it decides which paraseptal site is anterior.
-  Vec3 anterior_hint = Vec3(0, 1, 0);
 };
 
-/// Default early sites in the spirit of Durrer et al., placed geometrically from the LV and RV
-/// endocardium node sets ("lv_endo", "rv_endo" triangles of `surfaces`; "base" optional):
-///  - LV axis: the principal axis of the lv_endo nodes, pointing toward the "base" surface's
-///    centroid (without a base surface: toward the wider end); height h in [0, 1] from the
-///    apex (lowest lv_endo projection) to the base (highest); angle theta about the axis, 0 toward the septum
-///    (the direction from the LV axis to the rv_endo centroid), +90 deg anterior.
+/// Default early sites in the spirit of Durrer et al., placed from the anatomy's LV axes
+/// (anatomy/lv_axes.h: base centre, endocardial apex, septal direction toward the RV, anterior
+/// = rv_direction x axis) on the LV and RV endocardium nodes ("lv_endo", "rv_endo" triangles of
+/// `surfaces`). Height h in [0, 1] from the endocardial apex (0) to the base centre (1) along the
+/// axis; angle theta about the axis, 0 toward the septum, +90 deg anterior:
 ///  - "lv_septal" (theta 0, h 0.5), "lv_anterior_paraseptal" (theta +45 deg, h 0.65: high
 ///    anterior), "lv_posterior_paraseptal" (theta -45 deg, h 0.35: a third from the apex),
 ///    "rv_anterior" (on rv_endo at theta +60 deg, h 0.5: near the anterior papillary muscle).
-/// Each centre is the endocardial node nearest the target point (axis point at h + its wall
-/// radius at theta); the site's nodes are that surface's nodes within radius_mm.
-/// Throws InputError (field "surfaces/lv_endo" or "surfaces/rv_endo") if a surface is missing.
-std::vector<ActivationSite> durrer_sites(const TetMesh& mesh,
-                                         const std::map<std::string, Triangles>& surfaces,
+/// Each centre is the endocardial node nearest the target (height and angle); the site's nodes
+/// are that surface's nodes within radius_mm.
+/// Throws InputError (field "surfaces/lv_endo" or "surfaces/rv_endo") if a surface is missing
+/// or the axes have no RV direction.
+std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,
+                                         const LvAxes& axes, const DurrerSiteParams& params = {},
+                                         const std::string& source = "model");
+
+/// The same with the axes computed by compute_lv_axes (AxisMethod::inertia) from `surfaces`.
+std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,
                                          const DurrerSiteParams& params = {},
                                          const std::string& source = "model");
 

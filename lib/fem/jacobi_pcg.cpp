@@ -34,15 +34,28 @@ int JacobiPcg::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   PROHEART_ASSERT(&b != &x, "x must not alias b");
   if (x.size() != n) x = Eigen::VectorXd::Zero(n);
   ++solves_;
-  const double bnorm = b.norm();
-  if (bnorm == 0) {
+  const double bnorm = b.blueNorm();  // no underflow of the squares
+  if (!(bnorm >= 1e-290)) {  // 0 (or a solution below 1e-290 in every entry): x = 0
+    if (!std::isfinite(bnorm)) {
+      std::ostringstream os;
+      os << "right-hand side for " << what_ << " is not finite";
+      throw NumericalError(os.str());
+    }
     x.setZero();
     return 0;
   }
-  const double stop2 = (rel_tol_ * bnorm) * (rel_tol_ * bnorm);
-  r_.noalias() = b - A_ * x;
+  // Solve for x / |b| with right-hand side b / |b|: a right-hand side of tiny values (the
+  // far tails of a diffusing field, 1e-150 and below) would otherwise underflow to subnormal
+  // numbers inside the iteration and break it down.
+  const double s = 1.0 / bnorm;
+  x *= s;
+  const double stop2 = rel_tol_ * rel_tol_;
+  r_.noalias() = s * b - A_ * x;
   double rr = r_.squaredNorm();
-  if (rr <= stop2) return 0;
+  if (rr <= stop2) {
+    x *= bnorm;
+    return 0;
+  }
   z_ = inv_diag_.cwiseProduct(r_);
   p_ = z_;
   double rz = r_.dot(z_);
@@ -55,6 +68,7 @@ int JacobiPcg::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     r_ -= alpha * q_;
     rr = r_.squaredNorm();
     if (rr <= stop2) {
+      x *= bnorm;
       total_ += it;
       return it;
     }
@@ -65,7 +79,7 @@ int JacobiPcg::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   }
   std::ostringstream os;
   os << "conjugate gradients on " << what_ << " did not converge in " << max_iterations_
-     << " iterations (relative residual " << std::sqrt(rr) / bnorm << ", wanted " << rel_tol_
+     << " iterations (relative residual " << std::sqrt(rr) << ", wanted " << rel_tol_
      << "): the matrix is not positive definite or is badly conditioned (smaller step?)";
   throw NumericalError(os.str());
 }

@@ -22,7 +22,9 @@ class JacobiPcg {
                      const std::string& what = "matrix");
 
   /// Solves A x = b starting from the current x (warm start; x must have n entries, or be
-  /// empty: then it starts from 0). x must not alias b. Returns the iterations done.
+  /// empty: then it starts from 0). x must not alias b. Returns the iterations done. The
+  /// system is scaled by 1 / |b| inside, so right-hand sides of tiny values (1e-150) converge
+  /// like any other; |b| < 1e-290 gives x = 0. A non-finite b is a NumericalError.
   int solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
 
   Eigen::Index size() const { return A_.rows(); }

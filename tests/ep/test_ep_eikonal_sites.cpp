@@ -12,6 +12,7 @@
 #include "ep/eikonal.h"
 #include "ep/monodomain.h"
 #include "ep/sites.h"
+#include "synthetic_ventricles.h"
 #include "tetmesh/structured.h"
 
 namespace proheart {
@@ -202,54 +203,9 @@ TEST(Eikonal, AgreesWithAlievPanfilovOnASlab) {
   EXPECT_LT(rms, 0.05 * tmax);
 }
 
-// A thick cylinder standing in for the LV (inner face = lv_endo), an RV patch on its +x side
-// (outer face, |theta| < 60 deg), base at the top (z = 60).
-struct Ventricles {
-  TetMesh mesh;
-  std::map<std::string, Triangles> surfaces;
-};
-
-Ventricles ventricles() {
-  StructuredBoxParams bp;
-  bp.cells = Vec3i(3, 48, 20);
-  bp.spacing = Vec3(10.0 / 3, 2 * M_PI / 48, 3.0);
-  bp.origin = Vec3(20, -M_PI, 0);
-  Ventricles v;
-  v.mesh = structured_box(bp);
-  for (Eigen::Index i = 0; i < v.mesh.point_count(); ++i) {
-    const double r = v.mesh.points(i, 0), th = v.mesh.points(i, 1), z = v.mesh.points(i, 2);
-    v.mesh.points.row(i) << r * std::cos(th), r * std::sin(th), z;
-  }
-  auto face = [&](int i, bool keep(double)) {
-    std::vector<Eigen::Vector3i> tris;
-    for (int k = 0; k < bp.cells.z(); ++k)
-      for (int j = 0; j < bp.cells.y(); ++j) {
-        const double th = -M_PI + (j + 0.5) * bp.spacing.y();
-        if (!keep(th)) continue;
-        const int a = structured_index(bp.cells, i, j, k), b = structured_index(bp.cells, i, j + 1, k),
-                  c = structured_index(bp.cells, i, j + 1, k + 1), d = structured_index(bp.cells, i, j, k + 1);
-        tris.emplace_back(a, b, c);
-        tris.emplace_back(a, c, d);
-      }
-    Triangles T(tris.size(), 3);
-    for (std::size_t f = 0; f < tris.size(); ++f) T.row(f) = tris[f].transpose();
-    return T;
-  };
-  v.surfaces["lv_endo"] = face(0, [](double) { return true; });
-  v.surfaces["rv_endo"] = face(3, [](double th) { return std::abs(th) < M_PI / 3; });
-  std::vector<Eigen::Vector3i> top;
-  for (int j = 0; j < bp.cells.y(); ++j)
-    for (int i = 0; i < bp.cells.x(); ++i)
-      top.emplace_back(structured_index(bp.cells, i, j, 20), structured_index(bp.cells, i + 1, j, 20),
-                       structured_index(bp.cells, i + 1, j + 1, 20));
-  Triangles T(top.size(), 3);
-  for (std::size_t f = 0; f < top.size(); ++f) T.row(f) = top[f].transpose();
-  v.surfaces["base"] = T;
-  return v;
-}
-
 TEST(DurrerSites, PlacedFromAnatomy) {
-  const Ventricles v = ventricles();
+  // LV wall r in [20, 30] mm, apex z = 0 (closed endocardium), base z = 60, RV on the +x side.
+  const auto v = test::synthetic_ventricles(3, 48, 20);
   const auto sites = durrer_sites(v.mesh, v.surfaces);
   ASSERT_EQ(sites.size(), 4u);
   auto angle = [](const Vec3& c) { return std::atan2(c.y(), c.x()) * 180 / M_PI; };

@@ -288,5 +288,42 @@ TEST(CvCalibration, FineApproachesAnalyticCoarseIsLarger) {
   EXPECT_NEAR(coarse.cv_across, 0.3, 0.3 * 0.01);
 }
 
+// At h = 2 mm the seed's r = 0.25 makes the front across the fibres far slower than its
+// continuous cv sqrt(r) (or blocks it, on coarser meshes); the calibration raises r until the
+// transverse cable front runs at its target, and independent cable runs with the calibrated
+// d0, r measure both targets again.
+TEST(CvCalibration, CoarseMeshReachesAlongAndAcrossTargets) {
+  CvCalibrationParams cp;
+  cp.target_cv_mm_per_ms = 0.6;
+  cp.target_cv_across_mm_per_ms = 0.3;
+  cp.ep.units.ms_per_unit = 2.4;
+  cp.ep.conductivity.r = 0.25;
+  cp.ep.scheme = EpScheme::strang;
+  cp.ep.dt_ms = 0.25;
+  cp.h = 2.0;
+  const auto cal = calibrate_conduction(cp);
+  CableParams c;
+  c.h = 2.0;
+  c.ep = cp.ep;
+  c.ep.conductivity.d0 = cal.d0;
+  c.ep.conductivity.r = cal.r;
+  const auto along = measure_cable_cv(c);
+  c.across = true;
+  const auto across = measure_cable_cv(c);
+  c.ep.conductivity.r = 0.25;
+  const auto across_seed_r = measure_cable_cv(c);
+  std::printf("  h 2 mm: d0 %.4f (analytic %.4f), r %.4f, cv %.4f / %.4f mm/ms in %d cable runs; r 0.25 across: %s\n",
+              cal.d0, cal.d0_analytic, cal.r, along.cv_mm_per_ms, across.cv_mm_per_ms, cal.iterations,
+              across_seed_r.blocked ? "blocked" : std::to_string(across_seed_r.cv_mm_per_ms).c_str());
+  EXPECT_NEAR(along.cv_mm_per_ms, 0.6, 0.6 * cp.rel_tol + 1e-12);
+  EXPECT_NEAR(across.cv_mm_per_ms, 0.3, 0.3 * cp.rel_tol + 1e-12);
+  EXPECT_TRUE(across_seed_r.blocked || across_seed_r.cv_mm_per_ms < 0.3);
+  EXPECT_GT(cal.r, 0.25);
+  EXPECT_LE(cal.r, 1.0);
+  // An unreachable transverse target (faster than along) is refused up front.
+  cp.target_cv_across_mm_per_ms = 0.7;
+  EXPECT_THROW(calibrate_conduction(cp), InputError);
+}
+
 }  // namespace
 }  // namespace proheart

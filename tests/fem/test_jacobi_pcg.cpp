@@ -46,6 +46,12 @@ TEST(JacobiPcg, SolvesMPlusDtKLikeCholmodWarmStartHelps) {
   std::printf("  cg: %d iterations from 0, %d from a 1e-3 perturbation\n", cold, warm);
   EXPECT_LT(warm, cold);
   EXPECT_LT((xw - x0).norm(), 1e-9 * x0.norm());
+  // A right-hand side of tiny values (the far tail of a diffusing front) converges the same.
+  const double tiny = 1e-160;
+  Eigen::VectorXd xt = Eigen::VectorXd::Zero(x0.size());
+  const int it_tiny = cg.solve(Eigen::VectorXd(tiny * b), xt);
+  EXPECT_EQ(it_tiny, cold);
+  EXPECT_LT((xt / tiny - x0).norm(), 1e-9 * x0.norm());
   // Not positive definite: a negative diagonal is refused; -A never converges.
   EXPECT_THROW(JacobiPcg(SparseMatrix(-A)), NumericalError);
   SparseMatrix Z = A;
