@@ -112,8 +112,9 @@ CvCalibrationResult calibrate_conduction(const CvCalibrationParams& p) {
                    "must be in [0, target_cv] (0: keep r), got " << p.target_cv_across_mm_per_ms);
   CvCalibrationResult R;
   R.d0_analytic = d0_for_front_speed(p.ep.model, p.target_cv_mm_per_ms, p.ep.units.ms_per_unit);
+  PROHEART_REQUIRE(p.h > 0 && std::isfinite(p.h), "cv calibration", "h", "mean edge length must be > 0 mm, got " << p.h);
   CableParams cp;
-  cp.h = p.h;
+  cp.h = cable_cell_for_mean_edge(p.h);
   cp.ep = p.ep;
   // Along the fibre the cable's front sees D = d0; across it D = d0 r. The two are independent
   // 1D problems: d0 first, then r = D_across / d0.

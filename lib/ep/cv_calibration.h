@@ -23,8 +23,15 @@
 
 namespace proheart {
 
+/// Mean edge length of the Kuhn-split structured tets divided by their cell size:
+/// (3 + 2 sqrt 2 + sqrt 3) / 6 (three axis edges, two face diagonals, one body diagonal).
+inline constexpr double kStructuredMeanEdgePerCell = 1.2601217;
+
+/// Cell size (mm) of a cable whose tets have mean edge length `mean_edge_mm`.
+inline double cable_cell_for_mean_edge(double mean_edge_mm) { return mean_edge_mm / kStructuredMeanEdgePerCell; }
+
 struct CableParams {
-  double h = 0.5;            ///< edge length of the cable's cells (mm)
+  double h = 0.5;            ///< size of the cable's cubic cells (mm; their tets' mean edge is 1.26 h)
   double length_mm = 0;      ///< cable length (mm); 0: max(20 h, 20 mm)
   bool across = false;       ///< fibres across the cable (measures the transverse velocity)
   MonodomainParams ep;       ///< model, units, d0/r, scheme, dt (fibres/scale are set here)
@@ -41,7 +48,9 @@ struct CableMeasurement {
 CableMeasurement measure_cable_cv(const CableParams& params);
 
 struct CvCalibrationParams {
-  double h = 0.5;                  ///< mesh edge length (mm)
+  /// Mean tet edge length of the mesh to calibrate for (mm); the cables get cells of
+  /// cable_cell_for_mean_edge(h), so that their tets have the same mean edge.
+  double h = 0.5;
   double target_cv_mm_per_ms = 0.6;   ///< along fibres (mm/ms)
   double target_cv_across_mm_per_ms = 0;  ///< across fibres (mm/ms); 0 = keep r
   MonodomainParams ep;             ///< scheme, dt, units, model, initial d0 and r

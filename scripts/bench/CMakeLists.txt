@@ -4,7 +4,7 @@ add_executable(bench_marching_cubes_driver bench_marching_cubes_driver.cpp)
 target_link_libraries(bench_marching_cubes_driver PRIVATE proheart_surface)
 # Electrophysiology benchmark (scripts/bench/bench_ep.sh).
 add_executable(bench_ep bench_ep.cpp)
-target_link_libraries(bench_ep PRIVATE proheart_ep)
+target_link_libraries(bench_ep PRIVATE proheart_ep proheart_io)
 # Distance transform and ball morphology benchmark (scripts/bench/bench_morphology.py).
 add_executable(bench_morphology_driver bench_morphology_driver.cpp)
 target_link_libraries(bench_morphology_driver PRIVATE proheart_image)

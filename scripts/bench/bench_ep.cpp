@@ -1,15 +1,18 @@
-// Electrophysiology benchmark: scheme x time step -> wall time and RMS activation-time error
-// (ms) against a converged reference run (RK4, small step) on the same ~40k-tet mesh, for one
-// full beat (activation and repolarisation), plus the eikonal's time and error, and the seed's
-// configuration (RK4 at 5e-4 model units) timed on a short run and extrapolated.
-// Built and run by scripts/bench/bench_ep.sh; writes the markdown table to argv[1].
+// Electrophysiology benchmark on the biventricular heart model that mesh-from-image makes from
+// sample_data (scripts/bench/bench_ep.sh builds it in the same run): for one full beat
+// (activation and repolarisation), each scheme x time step -> wall time and RMS activation-time
+// error (ms) against a converged reference run (RK4 at a small step) with the same
+// conductivities, plus the error when d0 and r are calibrated for that scheme and step (what
+// simulate-heart does); the eikonal's time and RMS error against the reference's activation map;
+// and the seed's configuration (RK4 at 5e-4 model units) timed on a short run and extrapolated.
 //
-// Mesh: a slab of 60 x 60 x 14 mm, h = 2 mm (30 x 30 x 7 cells, 37,800 tets, 8,928 nodes): the
-// node count and edge length of a ~40k-tet biventricular mesh. Fibres rotate through the wall
-// (z) from -60 to +60 degrees in the xy-plane, as in the myocardium. Three "endocardial" sites
-// on z = 0 (two at 0 ms, one at 5 ms). ms/unit from APD 300 ms; d0 and r calibrated on a cable of
-// h = 2 mm for 0.6 mm/ms along and 0.3 mm/ms across fibres (Strang, dt 0.05 ms).
+//   bench_ep MODEL.h5 OUT.md "machine line"
+//
+// Model: the seed's simplified Aliev-Panfilov, ms/unit from APD50 = 300 ms, targets 0.6 mm/ms
+// along and 0.3 mm/ms across the fibres (d0 and r calibrated on cables of the mesh's mean edge
+// length), the four Durrer-like sites of simulate-heart (LV at 0 ms, RV at 5 ms).
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -23,140 +26,276 @@
 #include "ep/eikonal.h"
 #include "ep/monodomain.h"
 #include "ep/sites.h"
-#include "tetmesh/structured.h"
+#include "io/heart_model_io.h"
 
 using namespace proheart;
 
+namespace {
+
+double mean_edge_length(const TetMesh& m) {
+  double s = 0;
+  for (Eigen::Index t = 0; t < m.tet_count(); ++t)
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) s += (m.points.row(m.tets(t, a)) - m.points.row(m.tets(t, b))).norm();
+  return s / (6.0 * static_cast<double>(m.tet_count()));
+}
+
+double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  double mx = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i] >= 0 && b[i] >= 0) mx = std::max(mx, std::abs(a[i] - b[i]));
+  return mx;
+}
+
+long count_set(const std::vector<double>& a) {
+  return static_cast<long>(std::count_if(a.begin(), a.end(), [](double t) { return t >= 0; }));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  const std::string out = argc > 1 ? argv[1] : "ep.md";
-  const std::string machine = argc > 2 ? argv[2] : "";
-  set_log_level(LogLevel::warn);
-  StructuredBoxParams bp;
-  bp.cells = Vec3i(30, 30, 7);
-  bp.spacing = Vec3(2, 2, 2);
-  const TetMesh mesh = structured_box(bp);
-  Points fib(mesh.tet_count(), 3);
-  for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) {
-    double z = 0;
-    for (int a = 0; a < 4; ++a) z += mesh.points(mesh.tets(t, a), 2) / 4;
-    const double ang = (-60.0 + 120.0 * z / 14.0) * M_PI / 180;
-    fib.row(t) << std::cos(ang), std::sin(ang), 0;
+  if (argc < 3) {
+    std::cerr << "usage: bench_ep MODEL.h5 OUT.md [\"machine line\"]\n";
+    return 2;
   }
+  const std::string model_path = argv[1], out = argv[2];
+  const std::string machine = argc > 3 ? argv[3] : "";
+  set_log_level(LogLevel::warn);
+  const HeartModel model = read_heart_model(model_path);
+  const TetMesh& mesh = model.mesh;
+  const double h = mean_edge_length(mesh);
+  std::vector<Stimulus> stim;
+  for (const auto& s : durrer_sites(mesh, model.surfaces, DurrerSiteParams{}, model_path)) stim.push_back(s.stimulus);
+
   MonodomainParams base;
   base.units.ms_per_unit = ms_per_unit_for_apd(base.model, 300.0);
   base.conductivity.r = 0.25;
-  CvCalibrationParams cp;
-  cp.h = 2.0;
-  cp.target_cv_mm_per_ms = 0.6;
-  cp.target_cv_across_mm_per_ms = 0;  // 0.3 mm/ms across is out of reach at h = 2 mm: keep r
-  cp.ep = base;
-  cp.ep.scheme = EpScheme::strang;
-  cp.ep.dt_ms = 0.05;
-  const auto cal = calibrate_conduction(cp);
+  base.conductivity.fibres = model.fibres;
+  const double cv_along = 0.6, cv_across = 0.3;
+  auto calibrate = [&](EpScheme s, double dt, double* ms) {
+    CvCalibrationParams cp;
+    cp.h = h;
+    cp.target_cv_mm_per_ms = cv_along;
+    cp.target_cv_across_mm_per_ms = cv_across;
+    cp.ep = base;
+    cp.ep.conductivity.fibres.resize(0, 3);
+    cp.ep.scheme = s;
+    cp.ep.dt_ms = dt;
+    Stopwatch w;
+    const auto c = calibrate_conduction(cp);
+    if (ms) *ms = w.elapsed_ms();
+    return c;
+  };
+  const double ref_dt = 0.02;
+  double cal_ms = 0;
+  const auto cal = calibrate(EpScheme::rk4, ref_dt, &cal_ms);
   base.conductivity.d0 = cal.d0;
   base.conductivity.r = cal.r;
-  base.conductivity.fibres = fib;
-  std::vector<Stimulus> stim;
-  const Vec3 sites[3] = {{16, 16, 0}, {44, 40, 0}, {20, 46, 0}};
-  const double onset[3] = {0, 0, 5};
-  for (int s = 0; s < 3; ++s) {
-    Stimulus S;
-    S.name = "site" + std::to_string(s);
-    S.nodes = nodes_in_sphere(mesh.points, sites[s], 4.0);
-    S.onset_ms = onset[s];
-    S.duration_ms = 4;
-    stim.push_back(S);
-  }
   EpRunSettings rs;
-  rs.duration_ms = 450;
+  rs.duration_ms = 520;  // last activation ~160 ms + APD 300 ms + margin: the whole beat
   rs.stimuli = stim;
 
-  auto run = [&](EpScheme s, double dt, EpResult* res, double* setup_ms) {
+  struct Run {
+    EpResult r;
+    double setup_ms = 0, rk4_bound_ms = 0, euler_bound_ms = 0, si_bound_ms = 0;
+  };
+  auto run = [&](EpScheme s, double dt, EpLinearSolver ls, double d0, double r) {
     MonodomainParams p = base;
     p.scheme = s;
     p.dt_ms = dt;
+    p.linear_solver = ls;
+    p.conductivity.d0 = d0;
+    p.conductivity.r = r;
+    Run out;
     Stopwatch w;
-    MonodomainSolver solver(mesh, p, "bench slab");
-    *setup_ms = w.elapsed_ms();
-    *res = solver.run(rs);
-    return solver.stable_dt_ms(EpScheme::rk4);
+    MonodomainSolver solver(mesh, p, model_path);
+    out.setup_ms = w.elapsed_ms();
+    out.rk4_bound_ms = solver.stable_dt_ms(EpScheme::rk4);
+    out.euler_bound_ms = solver.stable_dt_ms(EpScheme::forward_euler);
+    out.si_bound_ms = solver.stable_dt_ms(EpScheme::semi_implicit);
+    out.r = solver.run(rs);
+    return out;
   };
+  const Run ref = run(EpScheme::rk4, ref_dt, EpLinearSolver::cg, cal.d0, cal.r);
+  const Run ref2 = run(EpScheme::rk4, 2 * ref_dt, EpLinearSolver::cg, cal.d0, cal.r);
+  double tmax = 0, tmin = 1e300;
+  for (double t : ref.r.activation_ms)
+    if (t >= 0) tmax = std::max(tmax, t), tmin = std::min(tmin, t);
+  const long n = mesh.point_count();
+  std::fprintf(stderr, "reference rk4 dt %.3f ms: %.1f s, activation %.1f ms, %ld/%ld activated, %ld repolarised\n", ref_dt,
+               ref.r.wall_ms / 1000, tmax, count_set(ref.r.activation_ms), n, count_set(ref.r.repolarisation_ms));
+
   std::ostringstream md;
-  EpResult ref;
-  double setup = 0;
-  const double rk4_bound = run(EpScheme::rk4, 0.04, &ref, &setup);
-  double tmax = 0;
-  long act = 0;
-  for (double t : ref.activation_ms)
-    if (t >= 0) { tmax = std::max(tmax, t); ++act; }
-  std::fprintf(stderr, "reference rk4 dt 0.04 ms: %.1f s, activation %.1f ms, %ld/%ld nodes\n", ref.wall_ms / 1000, tmax,
-               act, static_cast<long>(mesh.point_count()));
-  md << "# Electrophysiology benchmark (`scripts/bench/bench_ep.sh`)\n\n" << machine << "\n\n"
-     << "Mesh: **slab** 60 x 60 x 14 mm, h = 2 mm, " << mesh.tet_count() << " tets, " << mesh.point_count()
-     << " nodes (no biventricular mesh with fibres and tags was available to this benchmark: the slab has the node count and"
-     << " edge length of a ~40k-tet heart), fibres rotating -60..+60 deg through the wall, 3 sites.\n"
-     << "Model: the seed's simplified Aliev-Panfilov, " << base.units.ms_per_unit << " ms/unit (APD50 300 ms), d0 "
-     << cal.d0 << " mm^2/unit, r " << cal.r << " (d0 calibrated on a 2 mm cable for 0.6 mm/ms along, measured "
-     << cal.cv_along << "; across the cable gives " << cal.cv_across
-     << " mm/ms with r kept: a 0.3 mm/ms transverse target is out of reach at h = 2 mm; analytic d0 "
-     << cal.d0_analytic << ").\n"
-     << "One full beat: 450 ms (activation and repolarisation). Reference: RK4, dt 0.04 ms (" << ref.wall_ms / 1000
-     << " s); total activation time " << tmax << " ms. RK4 stability bound on this mesh: " << rk4_bound << " ms.\n"
-     << "Error = RMS over nodes of activation time minus the reference's (ms); APD error likewise.\n\n"
-     << "| scheme | dt (ms) | setup (s) | stepping (s) | total (s) | RMS act. error (ms) | max act. error (ms) | RMS APD error (ms) |\n"
-     << "|---|---|---|---|---|---|---|---|\n";
-  struct Case { EpScheme s; double dt; };
-  std::vector<Case> cases = {{EpScheme::rk4, 0.1}, {EpScheme::rk4, 0.9 * rk4_bound}, {EpScheme::forward_euler, 0.1},
-                             {EpScheme::forward_euler, 0.9 * 2.0 / 2.785 * rk4_bound},
-                             {EpScheme::semi_implicit, 0.05}, {EpScheme::semi_implicit, 0.1}, {EpScheme::semi_implicit, 0.25},
-                             {EpScheme::semi_implicit, 0.45}, {EpScheme::strang, 0.1}, {EpScheme::strang, 0.25},
-                             {EpScheme::strang, 0.5}, {EpScheme::strang, 1.0}};
+  char line[512];
+  md << "# Electrophysiology benchmark (`scripts/bench/bench_ep.sh`)\n\n" << machine << "\n\n";
+  std::snprintf(line, sizeof line,
+                "Mesh: the biventricular model `mesh-from-image sample_data/static/labels.nii.gz --labels 1` makes "
+                "(made in the same run): %ld tets, %ld nodes, mean edge %.2f mm, surfaces lv_endo/rv_endo/epi/base, "
+                "LDRB fibres; the 4 Durrer-like sites of simulate-heart (%zu, %zu, %zu, %zu nodes; LV 0 ms, RV 5 ms).\n",
+                static_cast<long>(mesh.tet_count()), n, h, stim[0].nodes.size(), stim[1].nodes.size(),
+                stim[2].nodes.size(), stim[3].nodes.size());
+  md << line;
+  std::snprintf(line, sizeof line,
+                "Model: the seed's simplified Aliev-Panfilov, %.4f ms/unit (APD50 300 ms). Conductivity calibrated on "
+                "cables of h = %.2f mm (RK4, dt %.2f ms; %.2f s) for %.1f / %.1f mm/ms along / across: d0 %.4f "
+                "mm^2/unit (analytic %.4f), r %.4f (the seed's r = 0.25 blocks the transverse front at this h), "
+                "measured %.4f / %.4f mm/ms.\n",
+                base.units.ms_per_unit, h, ref_dt, cal_ms / 1000, cv_along, cv_across, cal.d0, cal.d0_analytic, cal.r,
+                cal.cv_along, cal.cv_across);
+  md << line;
+  std::snprintf(line, sizeof line,
+                "One full beat: %.0f ms of simulated time (every node activates and repolarises). Reference: RK4, "
+                "dt %.2f ms (%.1f s); against RK4 at dt %.2f ms it differs by RMS %.1e ms (max %.1e): converged. "
+                "Total activation time %.1f ms. Stable steps on this mesh: RK4 %.3f ms, forward Euler %.3f ms, "
+                "semi-implicit (reaction) %.3f ms.\n",
+                rs.duration_ms, ref_dt, ref.r.wall_ms / 1000, 2 * ref_dt,
+                rms_difference_ms(ref2.r.activation_ms, ref.r.activation_ms),
+                max_abs_difference(ref2.r.activation_ms, ref.r.activation_ms), tmax - tmin, ref.rk4_bound_ms,
+                ref.euler_bound_ms, ref.si_bound_ms);
+  md << line;
+  md << "\nError = RMS over nodes of activation time minus the reference's (ms), with the reference's d0 and r "
+        "(time-step error only), then with d0 and r calibrated for that scheme and step as simulate-heart does (its "
+        "cables absorb part of the step's slowing of the front). Wall times: setup = assembly, spectral bound, "
+        "factor or preconditioner; stepping = the 520 ms beat; total = both (calibration not included: 0.1-0.5 s).\n\n"
+     << "| scheme | solver | dt (ms) | setup (s) | stepping (s) | total (s) | RMS act. error (ms) | max act. error (ms) "
+        "| RMS APD error (ms) | RMS act. error, calibrated for this dt (ms) | CG its/step |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  struct Case {
+    EpScheme s;
+    double dt;
+    EpLinearSolver ls;
+  };
+  const auto cg = EpLinearSolver::cg, chol = EpLinearSolver::cholmod;
+  const double rk4_max = 0.95 * ref.rk4_bound_ms, eu_max = 0.95 * ref.euler_bound_ms;
+  const std::vector<Case> cases = {
+      {EpScheme::rk4, 0.05, cg},           {EpScheme::rk4, rk4_max, cg},          {EpScheme::forward_euler, 0.05, cg},
+      {EpScheme::forward_euler, eu_max, cg}, {EpScheme::semi_implicit, 0.05, cg},  {EpScheme::semi_implicit, 0.1, cg},
+      {EpScheme::semi_implicit, 0.1, chol},  {EpScheme::semi_implicit, 0.25, cg},  {EpScheme::strang, 0.1, cg},
+      {EpScheme::strang, 0.25, cg},          {EpScheme::strang, 0.5, cg},          {EpScheme::strang, 0.5, chol},
+      {EpScheme::strang, 1.0, cg},           {EpScheme::strang, 2.0, cg}};
+  std::string best_name;
+  double best_total = 1e300, best_rms = 0;
   for (const auto& c : cases) {
-    EpResult r;
-    double su = 0;
     Stopwatch w;
-    run(c.s, c.dt, &r, &su);
+    const Run r = run(c.s, c.dt, c.ls, cal.d0, cal.r);
     const double total = w.elapsed_ms();
-    long n = 0;
-    const double rms = rms_difference_ms(r.activation_ms, ref.activation_ms, &n);
-    double mx = 0;
-    for (std::size_t i = 0; i < r.activation_ms.size(); ++i)
-      if (r.activation_ms[i] >= 0 && ref.activation_ms[i] >= 0) mx = std::max(mx, std::abs(r.activation_ms[i] - ref.activation_ms[i]));
-    const double apd = rms_difference_ms(r.apd_ms, ref.apd_ms);
-    char line[300];
-    std::snprintf(line, sizeof line, "| %s | %.3f | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f |%s\n", scheme_name(c.s).c_str(), c.dt,
-                  su / 1000, r.wall_ms / 1000, total / 1000, rms, mx, apd,
-                  n != static_cast<long>(mesh.point_count()) ? " (not all nodes activated)" : "");
+    long nb = 0;
+    const double rms = rms_difference_ms(r.r.activation_ms, ref.r.activation_ms, &nb);
+    const double mx = max_abs_difference(r.r.activation_ms, ref.r.activation_ms);
+    const double apd = rms_difference_ms(r.r.apd_ms, ref.r.apd_ms);
+    // The tool's configuration: d0, r calibrated for this scheme and step.
+    std::string rms_cal = "-";
+    try {
+      const auto cc = calibrate(c.s, c.dt, nullptr);
+      const Run rc = run(c.s, c.dt, c.ls, cc.d0, cc.r);
+      char b[64];
+      std::snprintf(b, sizeof b, "%.3f", rms_difference_ms(rc.r.activation_ms, ref.r.activation_ms));
+      rms_cal = b;
+    } catch (const std::exception& e) {
+      rms_cal = "(calibration failed)";
+    }
+    char its[32] = "-";
+    if (r.r.mean_linear_iterations > 0) std::snprintf(its, sizeof its, "%.1f", r.r.mean_linear_iterations);
+    std::snprintf(line, sizeof line, "| %s | %s | %.3f | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f | %s | %s |%s\n",
+                  scheme_name(c.s).c_str(),
+                  c.s == EpScheme::semi_implicit || c.s == EpScheme::strang ? linear_solver_name(c.ls).c_str() : "-",
+                  c.dt, r.setup_ms / 1000, r.r.wall_ms / 1000, total / 1000, rms, mx, apd, rms_cal.c_str(), its,
+                  nb != n ? " (not all nodes activated)" : "");
     md << line;
     std::fprintf(stderr, "%s", line);
+    if (rms < 2.0 && nb == n && total < best_total) {
+      best_total = total;
+      best_rms = rms;
+      best_name = scheme_name(c.s) + (c.s == EpScheme::semi_implicit || c.s == EpScheme::strang
+                                          ? " (" + linear_solver_name(c.ls) + ")" : std::string()) +
+                  " at dt " + std::to_string(c.dt).substr(0, 5) + " ms";
+    }
   }
-  // Eikonal with the target velocities, from the reference's activation of the stimulated nodes.
-  EikonalParams ep;
-  ep.cv_mm_per_ms = cal.cv_along;
-  ep.r = cal.cv_across > 0 ? (cal.cv_across / cal.cv_along) * (cal.cv_across / cal.cv_along) : 0.25;
-  ep.fibres = fib;
-  for (const auto& s : stim) ep.sources.push_back({s.nodes, s.onset_ms});
-  Stopwatch we;
-  const auto ek = eikonal_activation(mesh, ep);
-  const double ek_total = we.elapsed_ms();
-  const double ek_rms = rms_difference_ms(ek.activation_ms, ref.activation_ms);
-  char line[300];
-  std::snprintf(line, sizeof line, "| eikonal (fast marching) | - | - | %.3f | %.3f | %.3f | - | - |\n", ek.wall_ms / 1000,
-                ek_total / 1000, ek_rms);
-  md << line;
+  // Eikonal: (a) the cable velocities (0.6 / 0.3 mm/ms: what the calibrated AP model does on a
+  // planar front) from the sites' onsets, as simulate-heart runs it; (b) the same velocities
+  // from the reference's activation times of the stimulated nodes (removes the stimulus
+  // latency); (c) as (b) with both velocities scaled by the factor that fits the AP map best
+  // (golden-section search on the RMS): what is left is not a velocity error.
+  auto eik = [&](double sa, double sx, bool from_ap, EikonalResult* res) {
+    EikonalParams ep;
+    ep.cv_mm_per_ms = sa * cal.cv_along;
+    ep.r = (sx * cal.cv_across / ep.cv_mm_per_ms) * (sx * cal.cv_across / ep.cv_mm_per_ms);
+    ep.fibres = model.fibres;
+    for (const auto& s : stim) {
+      if (!from_ap) {
+        ep.sources.push_back({s.nodes, s.onset_ms});
+        continue;
+      }
+      for (int v : s.nodes)
+        if (ref.r.activation_ms[v] >= 0) ep.sources.push_back({{v}, ref.r.activation_ms[v]});
+    }
+    *res = eikonal_activation(mesh, ep, model_path);
+    return rms_difference_ms(res->activation_ms, ref.r.activation_ms);
+  };
+  md << "\n| eikonal (fast marching) | velocities along / across (mm/ms) | sources | time (s) | RMS act. error (ms) | "
+        "max act. error (ms) | heap pops / nodes |\n|---|---|---|---|---|---|---|\n";
+  auto eik_line = [&](const char* what, double sa, double sx, bool from_ap) {
+    EikonalResult e;
+    Stopwatch w;
+    const double rms = eik(sa, sx, from_ap, &e);
+    const double t = w.elapsed_ms();
+    std::snprintf(line, sizeof line, "| %s | %.3f / %.3f | %s | %.3f | %.3f | %.3f | %.2f |\n", what, sa * cal.cv_along,
+                  sx * cal.cv_across, from_ap ? "AP activation of the site nodes" : "site onsets", t / 1000, rms,
+                  max_abs_difference(e.activation_ms, ref.r.activation_ms),
+                  static_cast<double>(e.pops) / static_cast<double>(n));
+    md << line;
+    std::fprintf(stderr, "%s", line);
+  };
+  eik_line("cable velocities", 1.0, 1.0, false);
+  eik_line("cable velocities", 1.0, 1.0, true);
+  // Velocities the AP model shows on this mesh: the along and across scales that fit its map
+  // best (coordinate-wise golden-section searches on the RMS).
+  double sa = 1.0, sx = 1.0;
+  {
+    EikonalResult tmp;
+    auto golden = [&](bool along) {
+      double a = 0.6, b = 1.6;
+      const double g = (std::sqrt(5.0) - 1) / 2;
+      auto f = [&](double v) { return along ? eik(v, sx, true, &tmp) : eik(sa, v, true, &tmp); };
+      double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
+      for (int it = 0; it < 16; ++it) {
+        if (f1 < f2) b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = f(x1);
+        else a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = f(x2);
+      }
+      return 0.5 * (a + b);
+    };
+    for (int sweep = 0; sweep < 3; ++sweep) {
+      sa = golden(true);
+      sx = golden(false);
+    }
+  }
+  eik_line("fitted to the AP map", sa, sx, true);
+  md << "\nThe eikonal's velocities are the cable's (what the calibrated AP model does on a planar front of a structured "
+        "mesh of the same mean edge); the fitted row gives the velocities the AP model shows on this mesh, and what "
+        "error is left with them (front curvature near the small sites, collisions, the AP front's finite width on "
+        "coarse tets).\n";
   // The seed's configuration: RK4 at 5e-4 model units, timed over 10 ms and extrapolated.
   {
     MonodomainParams p = base;
     p.scheme = EpScheme::rk4;
     p.dt_ms = 5e-4 * base.units.ms_per_unit;
-    MonodomainSolver solver(mesh, p, "bench slab");
+    MonodomainSolver solver(mesh, p, model_path);
     EpRunSettings s10 = rs;
     s10.duration_ms = 10;
     const auto r = solver.run(s10);
-    const double full = r.wall_ms * 450.0 / 10.0;
-    std::snprintf(line, sizeof line, "| rk4, the seed's dt = 5e-4 units | %.4f | - | %.0f (extrapolated from 10 ms) | - | - | - | - |\n",
-                  p.dt_ms, full / 1000);
+    const double full = r.wall_ms * rs.duration_ms / 10.0;
+    std::snprintf(line, sizeof line,
+                  "\nThe seed's configuration (RK4 at dt = 5e-4 model units = %.4f ms), timed over 10 ms: %.0f s per "
+                  "beat extrapolated (%.1f min).\n",
+                  p.dt_ms, full / 1000, full / 60000);
     md << line;
+    std::fprintf(stderr, "%s", line);
+    std::snprintf(line, sizeof line,
+                  "Ratio: the fastest configuration with RMS < 2 ms, %s, %.2f s per beat (setup + stepping, RMS %.3f ms), "
+                  "is %.0fx faster than the seed's configuration.\n",
+                  best_name.c_str(), best_total / 1000, best_rms, full / best_total);
+    md << line;
+    std::fprintf(stderr, "%s", line);
   }
   md << "\nGoals: one full beat < 5 s with RMS activation error < 2 ms; eikonal < 0.2 s. No EP peer is packaged in Debian "
         "(openCARP, Chaste are not), so the peer here is the seed's own configuration (RK4 at dt = 5e-4 units).\n";

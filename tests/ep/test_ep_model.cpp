@@ -288,7 +288,7 @@ TEST(CvCalibration, FineApproachesAnalyticCoarseIsLarger) {
   EXPECT_NEAR(coarse.cv_across, 0.3, 0.3 * 0.01);
 }
 
-// At h = 2 mm the seed's r = 0.25 makes the front across the fibres far slower than its
+// At a mean edge of 2 mm the seed's r = 0.25 makes the front across the fibres far slower than its
 // continuous cv sqrt(r) (or blocks it, on coarser meshes); the calibration raises r until the
 // transverse cable front runs at its target, and independent cable runs with the calibrated
 // d0, r measure both targets again.
@@ -303,7 +303,7 @@ TEST(CvCalibration, CoarseMeshReachesAlongAndAcrossTargets) {
   cp.h = 2.0;
   const auto cal = calibrate_conduction(cp);
   CableParams c;
-  c.h = 2.0;
+  c.h = cable_cell_for_mean_edge(2.0);
   c.ep = cp.ep;
   c.ep.conductivity.d0 = cal.d0;
   c.ep.conductivity.r = cal.r;
@@ -312,7 +312,7 @@ TEST(CvCalibration, CoarseMeshReachesAlongAndAcrossTargets) {
   const auto across = measure_cable_cv(c);
   c.ep.conductivity.r = 0.25;
   const auto across_seed_r = measure_cable_cv(c);
-  std::printf("  h 2 mm: d0 %.4f (analytic %.4f), r %.4f, cv %.4f / %.4f mm/ms in %d cable runs; r 0.25 across: %s\n",
+  std::printf("  mean edge 2 mm: d0 %.4f (analytic %.4f), r %.4f, cv %.4f / %.4f mm/ms in %d cable runs; r 0.25 across: %s\n",
               cal.d0, cal.d0_analytic, cal.r, along.cv_mm_per_ms, across.cv_mm_per_ms, cal.iterations,
               across_seed_r.blocked ? "blocked" : std::to_string(across_seed_r.cv_mm_per_ms).c_str());
   EXPECT_NEAR(along.cv_mm_per_ms, 0.6, 0.6 * cp.rel_tol + 1e-12);

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "tetmesh/structured.h"
+#include "synthetic_ventricles.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -15,39 +15,26 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Thick cylinder (LV wall r in [20, 30] mm, z in [0, 60]), RV patch on its outer +x side,
-// circumferential fibres; written as text, converted to the .h5 layout by h5py.
+// The synthetic ventricles (synthetic_ventricles.h: LV wall r in [20, 30] mm, z in [0, 60],
+// apex closed at z = 0, base z = 60, RV patch on the outer +x side) with circumferential
+// fibres; written as text, converted to the .h5 layout by h5py.
+test::SyntheticVentricles model_geometry() { return test::synthetic_ventricles(3, 36, 15); }
+
 fs::path write_model(const fs::path& dir) {
-  StructuredBoxParams bp;
-  bp.cells = Vec3i(3, 36, 15);
-  bp.spacing = Vec3(10.0 / 3, 2 * M_PI / 36, 4.0);
-  bp.origin = Vec3(20, -M_PI, 0);
-  TetMesh m = structured_box(bp);
-  std::ofstream fp(dir / "points.txt"), ft(dir / "tets.txt"), ff(dir / "fibres.txt"), fl(dir / "lv.txt"),
-      fr(dir / "rv.txt");
+  const auto v = model_geometry();
+  const TetMesh& m = v.mesh;
+  std::ofstream fp(dir / "points.txt"), ft(dir / "tets.txt"), ff(dir / "fibres.txt");
   fp.precision(17);
-  for (Eigen::Index i = 0; i < m.point_count(); ++i) {
-    const double r = m.points(i, 0), th = m.points(i, 1), z = m.points(i, 2);
-    fp << r * std::cos(th) << ' ' << r * std::sin(th) << ' ' << z << '\n';
-  }
+  for (Eigen::Index i = 0; i < m.point_count(); ++i) fp << m.points.row(i) << '\n';
   for (Eigen::Index t = 0; t < m.tet_count(); ++t) {
     ft << m.tets.row(t) << '\n';
-    double th = 0;
-    for (int a = 0; a < 4; ++a) th += m.points(m.tets(t, a), 1) / 4;
+    Vec3 c = Vec3::Zero();
+    for (int a = 0; a < 4; ++a) c += m.points.row(m.tets(t, a)).transpose() / 4;
+    const double th = std::atan2(c.y(), c.x());
     ff << -std::sin(th) << ' ' << std::cos(th) << " 0\n";
   }
-  for (int k = 0; k < bp.cells.z(); ++k)
-    for (int j = 0; j < bp.cells.y(); ++j) {
-      const double th = -M_PI + (j + 0.5) * bp.spacing.y();
-      for (int i : {0, 3}) {
-        if (i == 3 && std::abs(th) >= M_PI / 3) continue;
-        std::ofstream& f = i == 0 ? fl : fr;
-        const auto a = structured_index(bp.cells, i, j, k), b = structured_index(bp.cells, i, j + 1, k),
-                   c = structured_index(bp.cells, i, j + 1, k + 1), d = structured_index(bp.cells, i, j, k + 1);
-        f << a << ' ' << b << ' ' << c << '\n' << a << ' ' << c << ' ' << d << '\n';
-      }
-    }
-  fp.close(); ft.close(); ff.close(); fl.close(); fr.close();
+  for (const auto& [name, tris] : v.surfaces) std::ofstream(dir / (name + ".txt")) << tris << '\n';
+  fp.close(); ft.close(); ff.close();
   const fs::path h5 = dir / "heart.h5";
   const auto r = test::run_python("import numpy as np, h5py, json\nd='" + dir.string() + "'\n" + R"(
 with h5py.File(d + '/heart.h5', 'w') as f:
@@ -58,8 +45,8 @@ with h5py.File(d + '/heart.h5', 'w') as f:
     f['mesh/tets'] = np.loadtxt(d + '/tets.txt', dtype=np.int32)
     fib = np.loadtxt(d + '/fibres.txt')
     f['cells/fibres'] = fib / np.linalg.norm(fib, axis=1)[:, None]
-    f['surfaces/lv_endo'] = np.loadtxt(d + '/lv.txt', dtype=np.int32)
-    f['surfaces/rv_endo'] = np.loadtxt(d + '/rv.txt', dtype=np.int32)
+    for s in ('lv_endo', 'rv_endo', 'base'):
+        f['surfaces/' + s] = np.loadtxt(d + '/' + s + '.txt', dtype=np.int32)
 )");
   EXPECT_EQ(r.status, 0) << r.output;
   return h5;
@@ -144,6 +131,127 @@ TEST(SimulateHeart, SceneErrorsExit2WithoutOutput) {
     EXPECT_FALSE(fs::exists(out / "ep.h5")) << bad[i].json;
     EXPECT_FALSE(fs::exists(out / "summary.json")) << bad[i].json;
   }
+}
+
+// The activation map a run wrote (static/activation_time_ms, -1 = never activated), read by h5py.
+std::vector<double> activation_map(const fs::path& out) {
+  const auto r = test::run_python("import h5py\nf = h5py.File('" + (out / "ep.h5").string() +
+                                  "')\nprint(' '.join(repr(float(x)) for x in f['static/activation_time_ms'][...]))");
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::istringstream is(r.output);
+  std::vector<double> a;
+  for (double x; is >> x;) a.push_back(x);
+  return a;
+}
+
+// An ectopic focus on the LV free wall (opposite the septal sites) and an RF ablation lesion on
+// the anterior wall, through the tool, against geometric truths: the focus's nodes activate at
+// its onset (eikonal: exactly; Aliev-Panfilov: after the upstroke's latency), a source never
+// delays anything and nothing travels faster than the along-fibre velocity from it; the nodes
+// whose tets all lie in the lesion never activate, everything clear of it does (the front goes
+// around), and the lesion never makes a node earlier.
+TEST(SimulateHeart, EctopicFocusAndAblationLesion) {
+  const fs::path d = test::temp_dir();
+  const fs::path model = write_model(d);
+  const auto geo = model_geometry();
+  const Points& P = geo.mesh.points;
+  const auto n = static_cast<std::size_t>(P.rows());
+  auto dist = [&](std::size_t i, const Vec3& c) { return (P.row(static_cast<Eigen::Index>(i)).transpose() - c).norm(); };
+  // The lesion is the tets whose centroid lies in its sphere: a node is inside when all its
+  // tets are, clear of it when none is.
+  const Vec3 lesion(0, 25, 30);          // anterior wall, theta = 90 deg, mid-wall
+  const double lesion_r = 10;            // transmural: the wall is r in [20, 30]
+  std::vector<int> tets_in(n, 0), tets_all(n, 0);
+  for (Eigen::Index t = 0; t < geo.mesh.tet_count(); ++t) {
+    Vec3 c = Vec3::Zero();
+    for (int a = 0; a < 4; ++a) c += P.row(geo.mesh.tets(t, a)).transpose() / 4;
+    for (int a = 0; a < 4; ++a) {
+      ++tets_all[static_cast<std::size_t>(geo.mesh.tets(t, a))];
+      if ((c - lesion).norm() <= lesion_r) ++tets_in[static_cast<std::size_t>(geo.mesh.tets(t, a))];
+    }
+  }
+  auto run = [&](const std::string& name, const std::string& json) {
+    const auto sc = scene(d, name + ".json", json);
+    const auto r = test::run_tool("simulate-heart", q(model) + " --scene " + q(sc) + " --out " + q(d / name));
+    EXPECT_EQ(r.status, 0) << json << "\n" << r.output;
+    const auto a = activation_map(d / name);
+    EXPECT_EQ(a.size(), n);
+    return a;
+  };
+  const double cv = 0.6, onset = 10, focus_r = 6;
+  const Vec3 focus(-25, 0, 40);          // LV free wall, theta = 180 deg, mid-wall
+  const std::string eik = R"("ep_model": "eikonal", "cv_mm_per_ms": 0.6, "r": 0.25)";
+  const std::string focus_json = R"({"type": "ectopic", "center": [-25, 0, 40], "radius_mm": 6, "onset_ms": 10})";
+  const std::string lesion_json = R"({"type": "ablation", "center": [0, 25, 30], "radius_mm": 10})";
+
+  // Eikonal.
+  const auto t0 = run("eik_normal", "{" + eik + "}");
+  const auto te = run("eik_ectopic", "{" + eik + R"(, "pathologies": [)" + focus_json + "]}");
+  const auto ta = run("eik_ablation", "{" + eik + R"(, "pathologies": [)" + lesion_json + "]}");
+  ASSERT_EQ(t0.size(), n);
+  ASSERT_EQ(te.size(), n);
+  ASSERT_EQ(ta.size(), n);
+  int focus_nodes = 0, earlier = 0, inside = 0, outside = 0, delayed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_GE(t0[i], 0) << i;
+    ASSERT_GE(te[i], 0) << i;
+    EXPECT_LE(te[i], t0[i] + 1e-9) << i;  // an extra source never delays
+    const double df = dist(i, focus);
+    if (df <= focus_r) {
+      ++focus_nodes;
+      EXPECT_GT(t0[i], onset + 30) << i;  // without the focus, this wall activates late
+      EXPECT_NEAR(te[i], onset, 1e-9) << i;
+    } else if (te[i] < t0[i] - 1e-9) {
+      // Reached from the focus: no faster than the along-fibre velocity in a straight line.
+      EXPECT_GE(te[i], onset + (df - focus_r) / cv - 1e-9) << i;
+    }
+    if (df <= 10 && te[i] < t0[i] - 10) ++earlier;
+    if (tets_in[i] == tets_all[i]) {  // every tet around the node is inside the lesion
+      ++inside;
+      EXPECT_EQ(ta[i], -1.0) << i;
+    } else if (tets_in[i] == 0) {
+      ++outside;
+      EXPECT_GE(ta[i], t0[i] - 1e-9) << i;  // a lesion never makes a node earlier
+      if (ta[i] > t0[i] + 2) ++delayed;
+    }
+  }
+  std::printf("  eikonal: %d focus nodes at %.0f ms, %d nodes within 10 mm > 10 ms earlier; lesion: %d nodes inside never "
+              "activated, %d clear of it all activated, %d of them delayed > 2 ms\n",
+              focus_nodes, onset, earlier, inside, outside, delayed);
+  EXPECT_GT(focus_nodes, 2);
+  EXPECT_GT(earlier, focus_nodes);
+  EXPECT_GT(inside, 2);
+  EXPECT_GT(delayed, 10);  // the front goes around the lesion
+
+  // Aliev-Panfilov (the same scenes), Strang, d0 given (the mesh is too coarse to calibrate).
+  const std::string ap = R"("ep_model": "aliev-panfilov", "scheme": "strang", "dt_ms": 0.5, "duration_ms": 260,
+    "apd_ms": 300, "d0": 8, "r": 0.25, "outputs": {"save_interval_ms": 0})";
+  const auto u0 = run("ap_normal", "{" + ap + "}");
+  const auto ue = run("ap_ectopic", "{" + ap + R"(, "pathologies": [)" + focus_json + "]}");
+  const auto ua = run("ap_ablation", "{" + ap + R"(, "pathologies": [)" + lesion_json + "]}");
+  ASSERT_EQ(u0.size(), n);
+  ASSERT_EQ(ue.size(), n);
+  ASSERT_EQ(ua.size(), n);
+  double latest_focus = 0;
+  int ap_inside = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_GE(u0[i], 0) << i;
+    if (dist(i, focus) <= focus_r) {
+      EXPECT_GE(ue[i], onset) << i;          // not before the focus fires
+      EXPECT_LE(ue[i], onset + 4.0) << i;    // within the 4 ms pulse (the upstroke's latency)
+      EXPECT_GT(u0[i], onset + 30) << i;
+      latest_focus = std::max(latest_focus, ue[i]);
+    }
+    if (tets_in[i] == tets_all[i]) {
+      ++ap_inside;
+      EXPECT_EQ(ua[i], -1.0) << i;
+    } else if (tets_in[i] == 0) {
+      EXPECT_GE(ua[i], 0) << i;  // the front goes around
+    }
+  }
+  std::printf("  aliev-panfilov: focus nodes activated by %.2f ms (onset %.0f ms); %d lesion nodes never activated\n",
+              latest_focus, onset, ap_inside);
+  EXPECT_EQ(ap_inside, inside);
 }
 
 }  // namespace
