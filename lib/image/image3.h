@@ -113,6 +113,9 @@ class Image3 {
 
 using Mask3 = Image3<std::uint8_t>;   ///< binary mask: 0 outside, nonzero inside
 using Labels3 = Image3<std::int32_t>;  ///< label image
+/// A field of 3-vectors (fibre directions from an atlas or DTI): one vector per voxel, its
+/// components in the world frame (NIfTI RAS, mm axes), not along the index axes.
+using VectorImage3 = Image3<Eigen::Vector3f>;
 
 /// A 4D sequence: frames on one grid, with their acquisition times (ms).
 struct Sequence4 {

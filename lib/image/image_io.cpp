@@ -321,6 +321,37 @@ void write_sequence(const Sequence4& seq, const fs::path& path) {
   write_sequence(seq, path, NiftiWriteOptions{});
 }
 
+VectorImage3 read_vector_image(const fs::path& path) {
+  const detail::RawVolume head = detail::read_raw(path, false);
+  PROHEART_REQUIRE(head.frames == 3, path.string(), head.ndim >= 5 ? "dim[5]" : head.frames_field,
+                   "a vector image needs 3 components, the file holds " << head.frames
+                       << (head.frames == 1 ? " (a scalar image)" : ""));
+  const detail::RawVolume raw = detail::read_raw(path, true);
+  VectorImage3 out(raw.geometry, Eigen::Vector3f::Zero());
+  for (std::int64_t c = 0; c < 3; ++c) {
+    const Image3<float> comp = detail::convert_frame<float>(raw, c);
+    for (std::size_t v = 0; v < comp.size(); ++v) out[v][c] = comp[v];
+  }
+  return out;
+}
+
+void write_vector_image(const VectorImage3& image, const fs::path& path) {
+  PROHEART_REQUIRE(detail::format_of(path) == detail::Format::nifti, path.string(), "output",
+                   "vector images are written as NIfTI (.nii or .nii.gz)");
+  PROHEART_REQUIRE(image.size() == image.geometry().voxel_count(), path.string(), "dims",
+                   "the image holds " << image.size() << " voxels, its dims say "
+                                      << image.geometry().voxel_count());
+  std::vector<Image3<float>> comps(3, image.like<float>());
+  for (std::size_t v = 0; v < image.size(); ++v)
+    for (int c = 0; c < 3; ++c) comps[static_cast<std::size_t>(c)][v] = image[v][c];
+  detail::VolumeToWrite v;
+  v.geometry = image.geometry();
+  v.type = detail::DiskType::f32;
+  v.is_vector = true;
+  for (const auto& c : comps) v.frames.push_back(c.data());
+  detail::write_volume(v, path, NiftiWriteOptions{});
+}
+
 #define PROHEART_IMAGE_IO_INSTANTIATE(T)                                                   \
   template Image3<T> read_image<T>(const fs::path&);                                       \
   template void write_image<T>(const Image3<T>&, const fs::path&);                         \

@@ -95,6 +95,16 @@ void write_sequence(const Sequence4& seq, const std::filesystem::path& path);
 void write_sequence(const Sequence4& seq, const std::filesystem::path& path,
                     const NiftiWriteOptions& options);
 
+/// Reads a 3-component vector image (fibre directions, a DTI principal eigenvector): a NIfTI
+/// with dim[5] = 3 and dim[4] = 1 (intent VECTOR, as write_vector_image makes), or any file of
+/// exactly 3 frames (a 4D NIfTI of 3 volumes as FSL's dtifit V1, a 3-frame .mha or .h5). The
+/// components are taken as world (RAS, mm) directions. InputError (field dim[5] or dim[4]) when
+/// the file does not hold 3 components.
+VectorImage3 read_vector_image(const std::filesystem::path& path);
+/// Writes a vector image as NIfTI (.nii, .nii.gz): float32, dims (nx, ny, nz, 1, 3), intent
+/// VECTOR. InputError (field "output") for another extension. Atomic.
+void write_vector_image(const VectorImage3& image, const std::filesystem::path& path);
+
 /// Reads a folder of single-frame DICOM images (GDCM) as a 4D sequence: images are grouped into
 /// slices by ImagePositionPatient projected on the slice normal (the cross product of the two
 /// ImageOrientationPatient directions taken column x row, the reverse of DICOM's row x column

@@ -48,6 +48,7 @@ struct VolumeToWrite {
   std::vector<const void*> frames;
   std::vector<double> times_ms;  ///< one per frame (ms); empty for a 3D image
   bool is_sequence = false;      ///< write as 4D even with one frame
+  bool is_vector = false;        ///< the 3 frames are the components of a vector image
 };
 
 /// Checks the dims a header declares and returns the byte count of the voxel data:

@@ -299,8 +299,15 @@ void write_nifti(const VolumeToWrite& v, const fs::path& path, const NiftiWriteO
   }
 
   std::int64_t dims[8] = {four_d ? 4 : 3, d.x(), d.y(), d.z(), four_d ? nt : 1, 1, 1, 1};
+  if (v.is_vector) {
+    PROHEART_ASSERT(nt == 3, "a vector image has 3 components");
+    dims[0] = 5;
+    dims[4] = 1;
+    dims[5] = 3;
+  }
   NimPtr nim(nifti_make_new_nim(dims, nifti_datatype_of(v.type), 0));
   PROHEART_ASSERT(nim != nullptr, "nifti_make_new_nim failed");
+  if (v.is_vector) nim->intent_code = NIFTI_INTENT_VECTOR;
   nim->nifti_type = n2 ? NIFTI_FTYPE_NIFTI2_1 : NIFTI_FTYPE_NIFTI1_1;
 
   // sform = the affine; qform = its rotation-and-scale part (exact unless the affine shears).
@@ -326,7 +333,7 @@ void write_nifti(const VolumeToWrite& v, const fs::path& path, const NiftiWriteO
   nim->dy = nim->pixdim[2] = spacing.y();
   nim->dz = nim->pixdim[3] = spacing.z();
   nim->pixdim[0] = qfac;
-  if (four_d) {
+  if (four_d && !v.is_vector) {
     nim->dt = nim->pixdim[4] = dt;
     nim->toffset = t0;
   }
