@@ -20,6 +20,10 @@ foreach(m IN LISTS PROHEART_MODULES)
     if(m STREQUAL "tetmesh")
       target_link_libraries(test_${m} PRIVATE proheart_surface_cgal)
     endif()
+    if(m STREQUAL "anatomy")
+      # The atlas and AHA tests measure against the phantom's analytic truth (lib/phantom).
+      target_link_libraries(test_${m} PRIVATE proheart_phantom)
+    endif()
     gtest_discover_tests(test_${m} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS ${m})
   endif()

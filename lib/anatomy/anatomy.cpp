@@ -25,7 +25,43 @@ nlohmann::json to_json(const LvAxes& a) {
   return j;
 }
 
-Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& p) {
+void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an) {
+  if (atlas.empty()) return;
+  const bool by_zones = atlas.zones != nullptr;
+  const Mask3 myo = by_zones ? atlas_myocardium(*atlas.zones) : vector_support(*atlas.vectors);
+  const std::string& source = by_zones ? atlas.zones_source : atlas.vectors_source;
+  an.alignment = align_atlas_to_mesh(mesh, myo, atlas.align, source);
+  nlohmann::json j = {{"alignment", an.alignment.to_json()},
+                      {"aligned", by_zones ? "zones" : "vector support"}};
+  if (by_zones) {
+    j["zones_file"] = atlas.zones_source;
+    const AtlasLabelling lab = label_tets_from_atlas(mesh, *atlas.zones, an.alignment.mesh_to_atlas, atlas.label,
+                                                     atlas.zones_source);
+    an.zones = lab.labels;
+    j["labelling"] = lab.to_json();
+    nlohmann::json av = nlohmann::json::object();
+    for (const auto& [z, v] : atlas_zone_volumes_ml(*atlas.zones)) av[std::to_string(z)] = v;
+    j["atlas_zone_volume_ml"] = av;
+    PROHEART_INFO("atlas: " << lab.by_vote << " tets by vote, " << lab.by_centroid << " by centroid, " << lab.by_nearest
+                            << " by nearest voxel, " << lab.unlabelled << " unlabelled; alignment RMS "
+                            << an.alignment.rms_mm << " mm");
+  }
+  if (atlas.vectors) {
+    j["vectors_file"] = atlas.vectors_source;
+    const VectorFibres vf = map_vector_fibres(mesh, *atlas.vectors, an.alignment.mesh_to_atlas, atlas.vector_fibres,
+                                              atlas.vectors_source);
+    an.fibres = FibreField{};
+    an.fibres.fibres = vf.fibres;
+    an.summary["fibres"] = {{"method", "vector image"},
+                            {"file", atlas.vectors_source},
+                            {"tets_interpolated", vf.interpolated},
+                            {"tets_nearest_voxel", vf.nearest},
+                            {"mean_coherence", vf.mean_coherence}};
+  }
+  an.summary["atlas"] = j;
+}
+
+Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& p, const AtlasInput& atlas) {
   Anatomy an;
   an.surfaces = labels ? tag_surfaces_from_labels(mesh, *labels, p.tags)
                        : tag_surfaces_from_geometry(mesh, p.geometry_tags);
@@ -44,7 +80,7 @@ Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyP
                 {"surface_triangles", surf},
                 {"lv_axes", to_json(an.axes)},
                 {"aha_segment_volumes_mL", seg_volume}};
-  if (p.fibres) {
+  if (p.fibres && !atlas.vectors) {
     an.fibres = ldrb_fibres(mesh, an.surfaces, p.ldrb);
     an.summary["fibres"] = {{"method", "LDRB (Bayer et al. 2012)"},
                             {"alpha_endo_deg", p.ldrb.alpha_endo_deg},
@@ -52,6 +88,9 @@ Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyP
                             {"beta_endo_deg", p.ldrb.beta_endo_deg},
                             {"beta_epi_deg", p.ldrb.beta_epi_deg}};
   }
+  AtlasInput used = atlas;
+  if (!p.fibres) used.vectors = nullptr;  // no fibres asked: the atlas gives zones only
+  apply_atlas(mesh, used, an);
   PROHEART_INFO("anatomy: " << surf.dump() << ", LV length " << an.axes.length_mm << " mm");
   return an;
 }

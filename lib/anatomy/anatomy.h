@@ -1,10 +1,14 @@
 #pragma once
-// The anatomy stage of the pipeline in one call: surface tags, LV axes, AHA segments and
-// rule-based fibres for a myocardium tet mesh, with a JSON summary for the model's metadata.
+// The anatomy stage of the pipeline in one call: surface tags, LV axes, AHA segments, atlas
+// zones and fibres (rule-based, or from an atlas / DTI vector image) for a myocardium tet mesh,
+// with a JSON summary for the model's metadata.
 
 #include <nlohmann/json.hpp>
 
+#include <string>
+
 #include "anatomy/aha.h"
+#include "anatomy/atlas.h"
 #include "anatomy/fibres.h"
 #include "anatomy/lv_axes.h"
 #include "anatomy/surface_tags.h"
@@ -16,8 +20,21 @@ struct AnatomyParams {
   GeometryTagParams geometry_tags;   ///< tagging without one
   AxisMethod axis_method = AxisMethod::inertia;
   AhaParams aha;
-  bool fibres = true;                ///< compute LDRB fibres
+  bool fibres = true;                ///< compute fibres (LDRB unless atlas vectors are given)
   LdrbParams ldrb;
+};
+
+/// An atlas for the anatomy stage: zones, fibre vectors, or both, on grids in one world frame.
+struct AtlasInput {
+  const Labels3* zones = nullptr;         ///< zone image (label per voxel, 0 = outside)
+  std::string zones_source = "atlas";     ///< its file, for messages
+  const VectorImage3* vectors = nullptr;  ///< fibre vectors (world components)
+  std::string vectors_source = "vectors";
+  AlignParams align;                      ///< aligns the zones' myocardium (else the vectors' support)
+  AtlasLabelParams label;
+  VectorFibreParams vector_fibres;
+
+  bool empty() const { return !zones && !vectors; }
 };
 
 struct Anatomy {
@@ -25,12 +42,21 @@ struct Anatomy {
   LvAxes axes;
   std::vector<int> aha;    ///< per tet, 1..17 or 0 (RV free wall)
   FibreField fibres;       ///< empty matrices when params.fibres is false
+  std::vector<int> zones;  ///< per tet atlas zone (0 = none); empty without atlas zones
+  AtlasAlignment alignment;  ///< mesh -> atlas map (identity without an atlas)
   nlohmann::json summary;  ///< what was done: surfaces and their triangle counts, axes, AHA volumes, fibre method
 };
 
 /// Tags the surfaces (from `labels` when not null, else from geometry), computes the LV axes,
-/// the AHA segments and (optionally) the fibres of `mesh`.
-Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& params = {});
+/// the AHA segments and (optionally) the fibres of `mesh`. With an atlas: aligns it
+/// (atlas_alignment.h), labels the tets with its zones (atlas.h) and, when it has vectors,
+/// maps the fibres from them instead of LDRB (sheets are then left empty).
+Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& params = {},
+                      const AtlasInput& atlas = {});
+
+/// The atlas part alone: alignment, zones and vector fibres (those the atlas has), with the
+/// summary under "atlas" and (for vectors) "fibres" in `summary`.
+void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& anatomy);
 
 /// JSON of the axes (mm, unit vectors), for metadata and reports.
 nlohmann::json to_json(const LvAxes& axes);

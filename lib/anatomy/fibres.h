@@ -3,6 +3,9 @@
 // assigning myocardial fiber orientation to computational heart models", the LDRB method), and
 // mapping of fibres given as a vector image (atlas or DTI).
 
+#include <string>
+
+#include "anatomy/atlas_alignment.h"
 #include "anatomy/surface_tags.h"
 #include "image/image3.h"
 #include "tetmesh/tet_mesh.h"
@@ -51,5 +54,36 @@ FibreField ldrb_fibres(const TetMesh& mesh, const SurfaceMap& surfaces, const Ld
 /// Helix angle (degrees) of fibre f in the frame (e_c, e_l) of a point: atan2(f.e_l, f.e_c),
 /// folded into (-90, 90] because f and -f are the same fibre.
 double helix_angle_deg(const Vec3& f, const Vec3& e_circ, const Vec3& e_long);
+
+/// Fibres from a vector image (an atlas's fibre field, or a DTI principal eigenvector), per tet.
+/// The tet's centroid is mapped into the image's world frame by `mesh_to_image`; the vectors
+/// of the 8 voxels around it are averaged as axes, not arrows (f and -f are one fibre): the
+/// trilinear weights sum the unit tensors f f^T / |f|^2 of the non-zero, finite vectors and
+/// the principal eigenvector is taken. Where all 8 are zero (the centroid at the border of the
+/// image's myocardium) the nearest non-zero voxel within `search_voxels` gives the fibre. The
+/// direction is then carried back to the mesh by the inverse map's linear part B =
+/// mesh_to_image.A^-1 (a fibre is a material line: f_mesh = B f / |B f|; for rigid + scale this
+/// is the rotation) and normalised.
+struct VectorFibreParams {
+  int search_voxels = 2;
+};
+
+struct VectorFibres {
+  Points fibres;                ///< #M by 3, unit
+  std::size_t interpolated = 0; ///< tets whose fibre came from the 8 voxels around the centroid
+  std::size_t nearest = 0;      ///< tets whose fibre came from the nearest non-zero voxel
+  /// Mean coherence of the averaged tensors, (l1 - l2) / (l1 + l2 + l3) in [0, 1] (1 = all
+  /// 8 vectors parallel): low values mean the image's field varies at the voxel scale.
+  double mean_coherence = 0;
+};
+
+/// Throws InputError(source, "vectors") if some tet finds no non-zero vector within reach,
+/// naming how many and the first one's position: no zero or NaN fibre is ever returned.
+VectorFibres map_vector_fibres(const TetMesh& mesh, const VectorImage3& vectors, const AffineMap& mesh_to_image,
+                               const VectorFibreParams& params = {}, const std::string& source = "vectors");
+
+/// The voxels with a non-zero, finite vector, as a mask (to align a vector image without
+/// zones to a mesh).
+Mask3 vector_support(const VectorImage3& vectors);
 
 }  // namespace proheart
