@@ -376,9 +376,14 @@ int main(int argc, char** argv) {
       std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
       af.commit();
     }
-    std::cout << "simulate-heart: " << ep_model << (ep_model == "eikonal" ? "" : " " + summary.value("scheme", std::string()))
-              << ", dt " << dt_ms << " ms, " << ms_per_unit << " ms/unit, d0 "
-              << summary.value("d0_mm2_per_unit", 0.0) << " mm^2/unit, CV " << cv << " mm/ms: "
+    std::cout << "simulate-heart: " << ep_model;
+    if (ep_model == "eikonal")
+      std::cout << ", CV " << cv << " / " << cv_across << " mm/ms along / across: ";
+    else
+      std::cout << " " << summary.value("scheme", std::string()) << ", dt " << dt_ms << " ms, " << ms_per_unit
+                << " ms/unit, d0 " << summary.value("d0_mm2_per_unit", 0.0) << " mm^2/unit, r "
+                << summary.value("r", 0.0) << ", CV target " << cv << " / " << cv_across << " mm/ms: ";
+    std::cout
               << activated << "/" << mesh.point_count() << " nodes activated, total activation time "
               << summary["total_activation_time_ms"].get<double>() << " ms -> " << out_h5.string() << '\n';
     return 0;

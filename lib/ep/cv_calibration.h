@@ -9,13 +9,14 @@
 // Why the transverse target needs its own search, and what the old "0 mm/ms across" was: the
 // transverse front sees D = d0 r, and on a coarse mesh it is much slower than the continuous
 // cv sqrt(r), or pinned (blocked) once D / h^2 falls below the lattice's propagation threshold.
-// At h = 2 mm with d0 calibrated along (1.58 mm^2/unit, Strang dt 0.25 ms) and the seed's
-// r = 0.25, the cable front across the fibres runs at 0.18 mm/ms instead of 0.3: it was not
-// blocked, but the former cable run (80 mm, cut at 0.8 APD) ended before the front reached the
-// far end and reported "blocked". At h = 3.9 mm (the sample heart mesh) r = 0.25 does block.
-// The search raises r until the coarse front moves at the target: r = 0.40 at h = 2 mm and
-// 0.54 at h = 3.9 mm for 0.6 / 0.3 mm/ms (tests/ep/test_ep_model.cpp, scripts/bench/results/
-// ep.md); r approaches the continuous (cv_across / cv_along)^2 as h shrinks (0.36 at 1.5 mm).
+// On 2 mm cells with d0 calibrated along and the seed's r = 0.25 the cable front across the
+// fibres ran at about 0.2 mm/ms instead of 0.3: it was not blocked, but the former cable run
+// (80 mm, cut at 0.8 APD) ended before the front reached the far end and reported "blocked".
+// On the sample heart mesh (mean edge 3.9 mm) r = 0.25 does block. The search raises r until
+// the coarse front moves at the target, for 0.6 / 0.3 mm/ms: r = 0.37 (d0 1.42 mm^2/unit) at a
+// mean edge of 2 mm (Strang, dt 0.25 ms), 0.48 (d0 2.07) at 3.9 mm (RK4, dt 0.15 ms), against
+// the continuous (cv_across / cv_along)^2 = 0.25 and d0 1.06, which it approaches as h
+// shrinks (0.34 at 1.5 mm; tests/ep/test_ep_model.cpp, scripts/bench/results/ep.md).
 
 #include <string>
 

@@ -80,13 +80,25 @@ TEST(SimulateHeart, EikonalAndAlievPanfilovScenes) {
   const double t_normal = total_activation(d / "eik"), t_lbbb = total_activation(d / "lbbb");
   std::printf("  eikonal total activation: normal %.1f ms, LBBB %.1f ms\n", t_normal, t_lbbb);
   EXPECT_GT(t_lbbb, t_normal + 5);
-  // Aliev-Panfilov, semi-implicit, with u(t) frames; read back by h5py. This model's ~5 mm edges
-  // are too coarse for CV calibration (the front blocks at every d0 the cable tries: the
-  // tool says so, exit 2), so the scene gives d0 itself.
+  // Aliev-Panfilov, semi-implicit, with u(t) frames; read back by h5py. The conductivity is
+  // calibrated on cables of the model's mean edge (~4.6 mm) for 0.6 / 0.3 mm/ms.
   const auto ap = scene(d, "ap.json", R"({"ep_model": "aliev-panfilov", "scheme": "semi_implicit", "dt_ms": 0.25,
-    "duration_ms": 200, "apd_ms": 300, "cv_mm_per_ms": 0.6, "d0": 8, "outputs": {"save_interval_ms": 40}})");
+    "duration_ms": 200, "apd_ms": 300, "cv_mm_per_ms": 0.6, "cv_across_mm_per_ms": 0.3,
+    "outputs": {"save_interval_ms": 40}})");
   r = test::run_tool("simulate-heart", q(model) + " --scene " + q(ap) + " --out " + q(d / "ap"));
   ASSERT_EQ(r.status, 0) << r.output;
+  std::printf("  %s", r.output.substr(r.output.rfind("simulate-heart:")).c_str());
+  {
+    const auto c = test::run_python("import json\nc = json.load(open('" + (d / "ap" / "summary.json").string() +
+                                    "'))['calibration']\nprint(c['cv_along'], c['cv_across'], c['r'])");
+    ASSERT_EQ(c.status, 0) << c.output;
+    std::istringstream is(c.output);
+    double along = 0, across = 0, rc = 0;
+    is >> along >> across >> rc;
+    EXPECT_NEAR(along, 0.6, 0.6 * 0.005 + 1e-9);  // the calibration's tolerance
+    EXPECT_NEAR(across, 0.3, 0.3 * 0.005 + 1e-9);
+    EXPECT_GT(rc, 0.25);  // a coarse mesh needs more transverse conductivity than the continuum
+  }
   EXPECT_NE(r.output.find("built: aliev-panfilov"), std::string::npos) << r.output;
   const auto py = test::run_python("import h5py, numpy as np\nf = h5py.File('" + (d / "ap" / "ep.h5").string() + "')\n" + R"(
 a = f['static/activation_time_ms'][...]
@@ -223,7 +235,7 @@ TEST(SimulateHeart, EctopicFocusAndAblationLesion) {
   EXPECT_GT(inside, 2);
   EXPECT_GT(delayed, 10);  // the front goes around the lesion
 
-  // Aliev-Panfilov (the same scenes), Strang, d0 given (the mesh is too coarse to calibrate).
+  // Aliev-Panfilov (the same scenes), Strang, d0 given (the truths here do not depend on it).
   const std::string ap = R"("ep_model": "aliev-panfilov", "scheme": "strang", "dt_ms": 0.5, "duration_ms": 260,
     "apd_ms": 300, "d0": 8, "r": 0.25, "outputs": {"save_interval_ms": 0})";
   const auto u0 = run("ap_normal", "{" + ap + "}");
