@@ -8,6 +8,10 @@
 //   truth.json           per-frame times, LV/RV volumes, EF, ED/ES frames, rotations, geometry,
 //                        all phantom parameters, the effective options, and the surface files
 //   surfaces/frame_NNN_{lv_endo,rv_endo,epi,base,lv_cavity,rv_cavity}.obj
+//   atlas_zones.nii.gz   with --atlas: the synthetic atlas at ED (lib/phantom/phantom_atlas.h),
+//                        the seed's seven myocardium zones (uint8, 0 outside the myocardium)
+//   atlas_fibres.nii.gz  with --atlas: the known fibre field (helix +60 deg endo to -60 deg epi),
+//                        a 3-component NIfTI (world RAS components, zero outside the myocardium)
 //   series.h5 + .xdmf    with --motion-of MODEL.h5: the phantom's exact motion applied to the
 //                        nodes of a heart model meshed from its ED frame, at the truth's frame
 //                        times (the exact input of heart-report; truth.json is its truth)
@@ -19,6 +23,7 @@
 //   make-phantom --out /tmp/p2 --params my_heart.json --static --time 370   (ES)
 //   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out /tmp/m
 //   make-phantom --out /tmp/motion --modality labels --frames 20 --motion-of /tmp/m/heart.h5
+//   make-phantom --out /tmp/atlas --modality labels --static --spacing 2 2 2 --atlas --no-surfaces
 //
 // Exit status 2 on bad input (unknown or impossible parameters, bad options).
 
@@ -38,6 +43,7 @@
 #include "io/heart_model_io.h"
 #include "io/time_series.h"
 #include "phantom/phantom.h"
+#include "phantom/phantom_atlas.h"
 #include "phantom/phantom_render.h"
 #include "phantom/phantom_truth.h"
 #include "tool_main.h"
@@ -85,6 +91,13 @@ int main(int argc, char** argv) {
                  "Heart model (.h5) meshed from the ED frame: write series.h5 with the phantom's exact "
                  "motion of its nodes")
       ->check(CLI::ExistingFile);
+  bool atlas = false;
+  double atlas_alpha_endo = 60, atlas_alpha_epi = -60;
+  app.add_flag("--atlas", atlas, "Also write the synthetic atlas at ED: atlas_zones.nii.gz and atlas_fibres.nii.gz");
+  app.add_option("--atlas-alpha-endo", atlas_alpha_endo, "Helix angle of the atlas fibres at the endocardium (degrees)")
+      ->capture_default_str();
+  app.add_option("--atlas-alpha-epi", atlas_alpha_epi, "Helix angle of the atlas fibres at the epicardium (degrees)")
+      ->capture_default_str();
   app.add_flag("--int16", int16, "Round intensities to integers: int16 voxels for --static, "
                                  "integer-valued float32 for 4D (smaller files)");
 
@@ -101,6 +114,8 @@ int main(int argc, char** argv) {
     if (rp.modality != PhantomModality::labels) rp.supersampling = supersampling;
     validate_render_params(rp);
     PROHEART_REQUIRE(surface_edge > 0, "", "--surface-edge", "must be > 0 mm");
+    for (auto [opt, v] : {std::pair{"--atlas-alpha-endo", atlas_alpha_endo}, {"--atlas-alpha-epi", atlas_alpha_epi}})
+      PROHEART_REQUIRE(std::abs(v) <= 90, "", opt, "must be within [-90, 90] degrees, got " << v);
     const Vec3 sp(spacing[0], spacing[1], spacing[2]);
     const ImageGeometry geom = phantom_default_geometry(ph, sp, margin);
     const std::vector<double> times = is_static ? std::vector<double>{time_ms} : phantom_cycle_times(ph, frames);
@@ -174,7 +189,29 @@ int main(int argc, char** argv) {
         truth["frames"][k]["surfaces"] = files;
       }
     }
-    // 4. Exact motion of a model's nodes.
+    // 4. Atlas at ED.
+    if (atlas) {
+      const Labels3 zones = render_phantom_atlas_zones(ph, geom);
+      Image3<std::uint8_t> z8 = zones.like<std::uint8_t>(0);
+      for (std::size_t n = 0; n < zones.size(); ++n) z8[n] = static_cast<std::uint8_t>(zones[n]);
+      write_image(z8, out / "atlas_zones.nii.gz");
+      write_vector_image(render_phantom_fibres(ph, geom, atlas_alpha_endo, atlas_alpha_epi), out / "atlas_fibres.nii.gz");
+      nlohmann::json names = nlohmann::json::object(), volumes = nlohmann::json::object();
+      std::vector<double> ml(kAtlasZoneCount + 1, 0.0);
+      for (std::size_t n = 0; n < zones.size(); ++n) ml[static_cast<std::size_t>(zones[n])] += geom.voxel_volume() / 1000;
+      for (int z = 1; z <= kAtlasZoneCount; ++z) {
+        names[std::to_string(z)] = atlas_zone_name(z);
+        volumes[std::to_string(z)] = ml[static_cast<std::size_t>(z)];
+      }
+      truth["atlas"] = {{"zones", "atlas_zones.nii.gz"},
+                        {"fibres", "atlas_fibres.nii.gz"},
+                        {"zone_names", names},
+                        {"zone_voxel_volume_ml", volumes},
+                        {"fibre_alpha_endo_deg", atlas_alpha_endo},
+                        {"fibre_alpha_epi_deg", atlas_alpha_epi},
+                        {"time_ms", 0}};
+    }
+    // 5. Exact motion of a model's nodes.
     if (!motion_of.empty()) {
       require_not_an_input(out / "series.h5", {motion_of});
       const HeartModel model = read_heart_model(motion_of);
@@ -198,7 +235,7 @@ int main(int argc, char** argv) {
       std::ofstream(f.temp_path()) << truth.dump(2) << '\n';
       f.commit();
     }
-    // 5. Summary.
+    // 6. Summary.
     const auto& s = truth["summary"];
     std::cout << "make-phantom: " << (is_static ? "static" : std::to_string(times.size()) + " frames") << " "
               << modality_name << " " << geom.dims.x() << "x" << geom.dims.y() << "x" << geom.dims.z() << " @ "
@@ -207,7 +244,8 @@ int main(int argc, char** argv) {
               << s["lv_ef"].get<double>() << "; RV EDV " << s["rv_edv_ml"].get<double>() << " mL EF "
               << s["rv_ef"].get<double>() << "; wrote " << labels_path.string()
               << (rp.modality == PhantomModality::labels ? "" : ", " + image_path.string()) << ", "
-              << (out / "truth.json").string() << (no_surfaces ? "" : ", surfaces/") << " (render "
+              << (out / "truth.json").string() << (no_surfaces ? "" : ", surfaces/")
+              << (atlas ? ", atlas_zones.nii.gz, atlas_fibres.nii.gz" : "") << " (render "
               << static_cast<int>(render_ms) << " ms)\n";
     return 0;
   });

@@ -7,12 +7,16 @@
 //   6. tetrahedra (CGAL Mesh_3, polyhedral domain: the cavities are holes), or with
 //      --label-domain straight from the cleaned mask (labelled-image domain)
 //   7. anatomy (lib/anatomy): surfaces lv_endo/rv_endo/epi/base tagged from the cavity labels of a
-//      label image (--lv-label, --rv-label) or from geometry, LV axes, AHA segments, LDRB fibres
+//      label image (--lv-label, --rv-label) or from geometry, LV axes, AHA segments; with --atlas,
+//      atlas zones per tet (aligned by moments + ICP, majority vote of the voxels inside each
+//      tet); fibres from --atlas-fibres (a vector image) or else rule-based (LDRB)
 //   8. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json
 // Each stage's time is printed (info), then a one-line summary on stdout.
 //
 // Sample runs:
 //   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out out/
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out out/
+//       --atlas sample_data/atlas/atlas_zones.nii.gz --atlas-fibres sample_data/atlas/atlas_fibres.nii.gz
 //   mesh-from-image image.nii.gz --threshold 100 400 --closing-mm 2 --decimate-faces 8000
 //       --cell-size 3.5 --facet-distance 0.4 --out out/ --name patient1
 
@@ -84,6 +88,14 @@ int main(int argc, char** argv) {
   app.add_flag("!--no-fibres", fibres, "Skip the rule-based fibres");
   app.add_option("--alpha-endo", ap.ldrb.alpha_endo_deg, "Fibre helix angle at the endocardium (degrees)")->capture_default_str();
   app.add_option("--alpha-epi", ap.ldrb.alpha_epi_deg, "Fibre helix angle at the epicardium (degrees)")->capture_default_str();
+  std::string atlas_path, atlas_fibres_path, align = "rigid+scale";
+  app.add_option("--atlas", atlas_path, "Atlas zone image: label each tet with its zone")->check(CLI::ExistingFile);
+  app.add_option("--atlas-fibres", atlas_fibres_path,
+                 "Fibre vector image in the atlas's frame (or, without --atlas, aligned by its own support): "
+                 "fibres from it instead of LDRB")
+      ->check(CLI::ExistingFile);
+  app.add_option("--align", align, "Atlas alignment: rigid+scale, affine or none (already in the image's frame)")
+      ->capture_default_str();
   app.add_flag("--label-domain", label_domain,
                "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
 
@@ -99,10 +111,29 @@ int main(int argc, char** argv) {
     check_criteria(c);
     for (auto [opt, v] : {std::pair{"--alpha-endo", ap.ldrb.alpha_endo_deg}, {"--alpha-epi", ap.ldrb.alpha_epi_deg}})
       PROHEART_REQUIRE(std::abs(v) <= 90, "", opt, "must be within [-90, 90] degrees, got " << v);
+    AtlasInput atlas;
+    atlas.align.method = parse_align_method(align);
+    PROHEART_REQUIRE(anatomy || (atlas_path.empty() && atlas_fibres_path.empty()), "", "--no-anatomy",
+                     "--atlas and --atlas-fibres need the anatomy stage");
+    PROHEART_REQUIRE(fibres || atlas_fibres_path.empty(), "", "--no-fibres", "--atlas-fibres needs the fibres");
     const fs::path dir(out_dir);
     const fs::path h5 = dir / (name + ".h5"), vtu = dir / (name + ".vtu"),
                    vtp = dir / (name + "_surface.vtp"), qjson = dir / (name + "_quality.json");
-    for (const auto& p : {h5, dir / (name + ".xdmf"), vtu, vtp, qjson}) require_not_an_input(p, {in});
+    for (const auto& p : {h5, dir / (name + ".xdmf"), vtu, vtp, qjson})
+      require_not_an_input(p, {in, atlas_path, atlas_fibres_path});
+    // The atlas is read before any work, so a bad file fails fast.
+    Labels3 zones;
+    VectorImage3 atlas_vectors;
+    if (!atlas_path.empty()) {
+      zones = read_image<std::int32_t>(atlas_path);
+      atlas.zones = &zones;
+      atlas.zones_source = atlas_path;
+    }
+    if (!atlas_fibres_path.empty()) {
+      atlas_vectors = read_vector_image(atlas_fibres_path);
+      atlas.vectors = &atlas_vectors;
+      atlas.vectors_source = atlas_fibres_path;
+    }
 
     nlohmann::json options = {{"image", in},
                               {"closing_mm", closing_mm},
@@ -123,7 +154,10 @@ int main(int argc, char** argv) {
                               {"lv_label", ap.tags.lv_blood_label},
                               {"rv_label", ap.tags.rv_blood_label},
                               {"alpha_endo_deg", ap.ldrb.alpha_endo_deg},
-                              {"alpha_epi_deg", ap.ldrb.alpha_epi_deg}};
+                              {"alpha_epi_deg", ap.ldrb.alpha_epi_deg},
+                              {"atlas", atlas_path},
+                              {"atlas_fibres", atlas_fibres_path},
+                              {"align", align}};
     if (o_thr->count()) options["threshold"] = range;
     if (o_lab->count()) options["labels"] = labels;
     PROHEART_DEBUG("options: " << options.dump());
@@ -205,9 +239,13 @@ int main(int argc, char** argv) {
     FieldMap cell_data;
     if (anatomy) {
       ap.fibres = fibres;
-      const Anatomy an = build_anatomy(mesh, o_lab->count() ? &L : nullptr, ap);
+      const Anatomy an = build_anatomy(mesh, o_lab->count() ? &L : nullptr, ap, atlas);
       model.surfaces = an.surfaces;
       model.aha = an.aha;
+      if (!an.zones.empty()) {
+        model.labels = an.zones;
+        cell_data["zones"] = Eigen::Map<const Eigen::VectorXi>(an.zones.data(), static_cast<Eigen::Index>(an.zones.size())).cast<double>();
+      }
       model.fibres = an.fibres.fibres;
       model.sheets = an.fibres.sheets;
       model.metadata["anatomy"] = an.summary;

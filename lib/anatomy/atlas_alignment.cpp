@@ -132,6 +132,22 @@ nlohmann::json AtlasAlignment::to_json() const {
           {"iterations", iterations},    {"candidates", candidates}};
 }
 
+AffineMap affine_map_from_json(const nlohmann::json& rows, const std::string& source, const std::string& field) {
+  Mat4 m;
+  const bool shaped = rows.is_array() && rows.size() == 4 &&
+                      std::all_of(rows.begin(), rows.end(), [](const nlohmann::json& r) {
+                        return r.is_array() && r.size() == 4 &&
+                               std::all_of(r.begin(), r.end(), [](const nlohmann::json& x) { return x.is_number(); });
+                      });
+  PROHEART_REQUIRE(shaped, source, field, "expected a 4 x 4 array of numbers (the mesh -> atlas matrix)");
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>();
+  const AffineMap a = AffineMap::from_matrix(m);
+  PROHEART_REQUIRE(a.A.allFinite() && a.b.allFinite() && std::abs(a.A.determinant()) > 1e-12, source, field,
+                   "the mesh -> atlas matrix is not finite and invertible");
+  return a;
+}
+
 AffineMap fit_similarity(const Points& x, const Points& y, const Eigen::VectorXd& w) {
   const double W = w.sum();
   const Vec3 mx = (x.transpose() * w) / W, my = (y.transpose() * w) / W;
@@ -223,16 +239,23 @@ AtlasAlignment icp_align(const Points& moving, const Eigen::VectorXd& moving_wei
   AtlasAlignment out;
   out.method = params.method;
   AffineMap T = start;
-  double prev = std::numeric_limits<double>::infinity();
   const bool affine = params.method == AlignMethod::affine;
+  // Convergence: the largest move of the moving set's bounding-box corners in one iteration
+  // (point-to-point ICP slides slowly along the surfaces, so the RMS alone stalls too early).
+  const BBox3 box = bounding_box(moving);
   for (int it = 0; it < params.max_iterations; ++it) {
     pair_up(T);
     double rms = 0, kept = 0;
     trim(rms, kept);
     out.iterations = it + 1;
-    if (std::abs(prev - rms) < params.tolerance_mm) break;
-    prev = rms;
-    T = affine ? fit_affine(P.x, P.y, kept_w) : fit_similarity(P.x, P.y, kept_w);
+    const AffineMap next = affine ? fit_affine(P.x, P.y, kept_w) : fit_similarity(P.x, P.y, kept_w);
+    double move = 0;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner(c & 1 ? box.hi.x() : box.lo.x(), c & 2 ? box.hi.y() : box.lo.y(), c & 4 ? box.hi.z() : box.lo.z());
+      move = std::max(move, (next(corner) - T(corner)).norm());
+    }
+    T = next;
+    if (move < params.tolerance_mm) break;
   }
   pair_up(T);
   trim(out.rms_mm, out.kept_fraction);
@@ -282,48 +305,60 @@ AtlasAlignment align_atlas_to_mesh(const TetMesh& mesh, const Mask3& atlas_mask,
   const TriMesh atlas_surface = marching_cubes(atlas_mask);
   surface_samples(atlas_surface.V, atlas_surface.F, Pa, wa);
 
-  // Candidate starts (screened on a few thousand points of each surface): the frames' sign ambiguities, and rotations about a distinct axis when
-  // the other two moments are close.
-  // Every proper map of the mesh's inertia axes onto the atlas's (6 permutations x 4 signs:
-  // an anisotropic shape difference can reorder close moments), and when two of the mesh's
-  // moments are within 15%, turns of 30 degrees about the distinct axis.
+  // Candidate starts. Without degeneracy: every proper map of the mesh's inertia axes onto the
+  // atlas's (6 permutations x 4 signs: an anisotropic difference of shape can reorder close
+  // moments). When two of the mesh's moments are within 15%, only its distinct axis is known:
+  // it goes to each atlas axis, either way, turned about itself in 30-degree steps (6 x 12).
+  const Vec3& v = mm.variances;
+  const int distinct = v[1] < 1.15 * v[0] ? 2 : (v[2] < 1.15 * v[1] ? 0 : -1);
   std::vector<Mat3> starts;
   for (const std::array<int, 3>& perm : {std::array{0, 1, 2}, std::array{0, 2, 1}, std::array{1, 0, 2},
                                          std::array{1, 2, 0}, std::array{2, 0, 1}, std::array{2, 1, 0}})
     for (int signs = 0; signs < 8; ++signs) {
       Mat3 P = Mat3::Zero();
       for (int k = 0; k < 3; ++k) P(perm[static_cast<std::size_t>(k)], k) = (signs >> k) & 1 ? -1 : 1;
-      if (P.determinant() > 0) starts.push_back(P);
+      if (P.determinant() < 0) continue;
+      if (distinct < 0) {
+        starts.push_back(P);
+        continue;
+      }
+      // One representative per image of the distinct axis (the turns cover the rest).
+      bool seen = false;
+      for (const Mat3& Q : starts) seen = seen || (Q.col(distinct) - P.col(distinct)).norm() < 1e-9;
+      if (seen) continue;
+      for (int k = 0; k < 12; ++k) starts.push_back(P * rotation_about(distinct, k * kPi / 6));
     }
-  const Vec3& v = mm.variances;
-  const int distinct = v[1] < 1.15 * v[0] ? 2 : (v[2] < 1.15 * v[1] ? 0 : -1);
-  if (distinct >= 0) {
-    const std::size_t base = starts.size();
-    for (std::size_t s = 0; s < base; ++s)
-      for (int k = 1; k < 12; ++k) starts.push_back(starts[s] * rotation_about(distinct, k * kPi / 6));
-  }
-  Points Pm_few, Pa_few;
-  Eigen::VectorXd wm_few, wa_few;
-  thin(Pm, wm, 3000, Pm_few, wm_few);
-  thin(Pa, wa, 3000, Pa_few, wa_few);
-  AlignParams quick = params;
-  quick.method = AlignMethod::rigid_scale;
-  quick.max_iterations = 12;
-  AtlasAlignment best;
-  double best_score = std::numeric_limits<double>::infinity();
-  AffineMap best_start;
-  int candidates = 0;
+  // Screening, coarse to fine: a few iterations on ~1000 points of each surface for every
+  // start, then the best four refined on ~3000 points; the best of those is refined on all.
+  const auto screen = [&](const std::vector<AffineMap>& from, Eigen::Index points, int iterations) {
+    Points Pm_few, Pa_few;
+    Eigen::VectorXd wm_few, wa_few;
+    thin(Pm, wm, points, Pm_few, wm_few);
+    thin(Pa, wa, points, Pa_few, wa_few);
+    AlignParams quick = params;
+    quick.method = AlignMethod::rigid_scale;
+    quick.max_iterations = iterations;
+    std::vector<std::pair<double, AffineMap>> scored;
+    for (const AffineMap& T : from) {
+      const AtlasAlignment a = icp_align(Pm_few, wm_few, Pa_few, wa_few, T, quick);
+      scored.emplace_back(a.mean_mm, a.mesh_to_atlas);
+    }
+    std::sort(scored.begin(), scored.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    return scored;
+  };
+  std::vector<AffineMap> from;
   for (const Mat3& P : starts) {
     AffineMap T;
     T.A = s0 * ma.axes * P * mm.axes.transpose();
     T.b = ma.mean - T.A * mm.mean;
-    const AtlasAlignment a = icp_align(Pm_few, wm_few, Pa_few, wa_few, T, quick);
-    ++candidates;
-    if (a.mean_mm < best_score) {
-      best_score = a.mean_mm;
-      best_start = a.mesh_to_atlas;
-    }
+    from.push_back(T);
   }
+  const auto coarse = screen(from, 1000, 4);
+  std::vector<AffineMap> best_few;
+  for (std::size_t k = 0; k < std::min<std::size_t>(4, coarse.size()); ++k) best_few.push_back(coarse[k].second);
+  const AffineMap best_start = screen(best_few, 3000, 15).front().second;
+  const int candidates = static_cast<int>(starts.size());
+  AtlasAlignment best;
   AlignParams rigid = params;
   rigid.method = AlignMethod::rigid_scale;
   best = icp_align(Pm, wm, Pa, wa, best_start, rigid);

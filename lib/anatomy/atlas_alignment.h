@@ -6,16 +6,18 @@
 // 1. Moments. The mesh's tets and the atlas's myocardium voxels give two centroids and two
 //    inertia (covariance) frames; the scale starts at (V_atlas / V_mesh)^(1/3). The frames' axes
 //    are known up to order and sign (an anisotropic difference of shape can reorder close
-//    moments), and up to a rotation about the distinct axis when two of the mesh's moments are
-//    within 15%: every proper candidate (24, or 24 x 12) is tried for a few ICP iterations on a
-//    few thousand points, and the one with the least mean distance is refined.
+//    moments): 24 proper candidates. When two of the mesh's moments are within 15% only its
+//    distinct axis is known: it is sent to each atlas axis either way and turned about itself
+//    in 30-degree steps (72 candidates). Screening, coarse to fine: 4 ICP iterations from every
+//    candidate on ~1000 points of each surface, 15 from the best four on ~3000; the best of
+//    those (least mean distance) is refined on all the points.
 // 2. ICP, symmetric and trimmed. The mesh boundary and the atlas surface (marching cubes of
 //    the myocardium mask), sampled at their triangles' centroids weighted by area, are paired both ways by exact nearest points (core/point_grid.h); pairs farther
 //    than trim_factor x the median pair distance are dropped (so parts that one shape has and
 //    the other lacks, such as a base cut at another height, do not pull); the map is then
 //    solved in closed form: weighted Umeyama (rotation, isotropic scale, translation) for
-//    rigid + scale, weighted least squares for affine. It stops when the RMS changes by less
-//    than tolerance_mm.
+//    rigid + scale, weighted least squares for affine. It stops when an iteration moves the
+//    corners of the mesh's bounding box by less than tolerance_mm.
 // The map found goes from the MESH to the ATLAS world frame: an atlas voxel centre y lies at
 // mesh_to_atlas.inverse()(y) in the mesh.
 
@@ -56,8 +58,8 @@ std::string to_string(AlignMethod m);
 
 struct AlignParams {
   AlignMethod method = AlignMethod::rigid_scale;
-  int max_iterations = 100;
-  double tolerance_mm = 1e-4;  ///< stop when the RMS distance changes by less
+  int max_iterations = 200;
+  double tolerance_mm = 1e-3;  ///< stop when an iteration moves the mesh's bounding-box corners by less
   double trim_factor = 3;      ///< drop pairs farther than this many median pair distances
 };
 
@@ -72,6 +74,10 @@ struct AtlasAlignment {
 
   nlohmann::json to_json() const;
 };
+
+/// The mesh -> atlas map from AtlasAlignment::to_json()'s "mesh_to_atlas" (a 4 x 4 array of
+/// rows). InputError(source, field) if it is not one, or not invertible.
+AffineMap affine_map_from_json(const nlohmann::json& rows, const std::string& source, const std::string& field);
 
 /// Aligns the atlas myocardium `atlas_mask` (nonzero voxels) to `mesh`. `source` names the
 /// atlas file in errors. Throws InputError if the mask is empty, or (field "alignment") if the
