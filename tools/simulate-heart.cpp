@@ -9,8 +9,9 @@
 // Scene (JSON; every key optional, unknown keys are an error):
 //   {
 //     "ep_model": "aliev-panfilov",     // or "eikonal" (activation only) or "none"
-//     "scheme": "semi_implicit",        // forward_euler | rk4 | semi_implicit | strang
-//     "dt_ms": 0.25, "duration_ms": 450,
+//     "scheme": "strang",               // forward_euler | rk4 | semi_implicit | strang
+//     "dt_ms": 0.5, "duration_ms": 500, // the defaults: a full beat of the sample heart in ~1 s at
+//                                       // 0.2 ms RMS activation error (scripts/bench/results/ep.md)
 //     "apd_ms": 300,                    // sets ms per model unit from the 0D APD50 (or "ms_per_unit")
 //     "cv_mm_per_ms": 0.6, "r": 0.25,   // target along-fibre velocity, conductivity ratio
 //     "cv_across_mm_per_ms": 0.3,       // target across-fibre velocity (default cv sqrt(r))
@@ -138,8 +139,8 @@ int main(int argc, char** argv) {
     const std::string ep_model = sc.get<std::string>("ep_model", "aliev-panfilov");
     PROHEART_REQUIRE(ep_model == "aliev-panfilov" || ep_model == "eikonal" || ep_model == "none", scene_path,
                      "ep_model", "expected aliev-panfilov, eikonal or none, got \"" << ep_model << "\"");
-    const double dt_ms = positive(sc.j, "dt_ms", 0.25, scene_path, "");
-    const double duration_ms = positive(sc.j, "duration_ms", 450, scene_path, "");
+    const double dt_ms = positive(sc.j, "dt_ms", 0.5, scene_path, "");
+    const double duration_ms = positive(sc.j, "duration_ms", 500, scene_path, "");
     const double cv = positive(sc.j, "cv_mm_per_ms", 0.6, scene_path, "");
     const double r = positive(sc.j, "r", 0.25, scene_path, "");
     PROHEART_REQUIRE(r <= 1, scene_path, "r", "conductivity ratio must be in (0, 1], got " << r);
@@ -147,7 +148,7 @@ int main(int argc, char** argv) {
     PROHEART_REQUIRE(cv_across <= cv, scene_path, "cv_across_mm_per_ms",
                      "must not exceed cv_mm_per_ms (" << cv << "), got " << cv_across);
     const EpLinearSolver linear_solver = parse_linear_solver(sc.get<std::string>("linear_solver", "cg"), scene_path);
-    const EpScheme scheme = parse_scheme(sc.get<std::string>("scheme", "semi_implicit"), scene_path);
+    const EpScheme scheme = parse_scheme(sc.get<std::string>("scheme", "strang"), scene_path);
     json outputs = sc.get<json>("outputs", json::object());
     check_keys(outputs, {"save_interval_ms"}, scene_path, "outputs");
     const double save_ms = positive(outputs, "save_interval_ms", 5.0, scene_path, "outputs.", true);

@@ -60,6 +60,7 @@ MonodomainSolver::MonodomainSolver(const TetMesh& mesh, const MonodomainParams& 
   PROHEART_REQUIRE(p.theta >= 0.5 && p.theta <= 1, source, "theta",
                    "must be in [0.5, 1] (unconditionally stable), got " << p.theta);
   PROHEART_REQUIRE(p.reaction_substep > 0, source, "reaction_substep", "must be > 0");
+  PROHEART_REQUIRE(p.cg_rel_tol > 0 && p.cg_rel_tol < 1, source, "cg_rel_tol", "must be in (0, 1), got " << p.cg_rel_tol);
   PROHEART_REQUIRE(n_ > 0 && m_ > 0, source, "mesh", "empty mesh");
   const P1Geometry geo = p1_geometry(mesh, source);
   mass_ = proheart::lumped_mass(mesh, geo);
@@ -98,7 +99,7 @@ MonodomainSolver::MonodomainSolver(const TetMesh& mesh, const MonodomainParams& 
       const SparseMatrix A = si ? SparseMatrix(Mdiag + dt * K) : SparseMatrix(Mdiag + p.theta * dt * K);
       const std::string what = si ? "M + dt K" : "M + theta dt K";
       if (p.linear_solver == EpLinearSolver::cg)
-        cg_ = std::make_unique<JacobiPcg>(A, 1e-9, 1000, what);
+        cg_ = std::make_unique<JacobiPcg>(A, p.cg_rel_tol, 1000, what);
       else
         solver_ = std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic, what);
       if (!si) rhs_b_ = SparseMatrixRM(Mdiag - (1.0 - p.theta) * dt * K);

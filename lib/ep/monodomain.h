@@ -49,7 +49,7 @@ struct Stimulus {
 enum class EpScheme { forward_euler, rk4, semi_implicit, strang };
 /// Solver of the implicit diffusion systems (semi_implicit, strang).
 ///   cg       Jacobi-preconditioned conjugate gradients warm-started from the current u
-///            (relative residual 1e-9): M + theta dt K is close to M, a few iterations per step
+///            (relative residual cg_rel_tol): M + theta dt K is close to M, a few iterations per step
 ///   cholmod  factored once (CHOLMOD simplicial LL^T, else Eigen's SimplicialLDLT), two
 ///            triangular solves per step through the ~10x fill of the factor
 enum class EpLinearSolver { cg, cholmod };
@@ -70,6 +70,9 @@ struct MonodomainParams {
   double theta = 0.5;         ///< strang: diffusion theta (0.5 Crank-Nicolson, 1 backward Euler)
   double reaction_substep = 0.05;  ///< strang: largest reaction sub-step (model units)
   EpLinearSolver linear_solver = EpLinearSolver::cg;  ///< semi_implicit, strang
+  /// cg: relative residual at which a solve stops. 1e-7 changes activation times by ~4e-5 ms
+  /// (RMS, sample heart, Strang 0.5 ms) against the factor, 4 orders below the step's error.
+  double cg_rel_tol = 1e-7;
 };
 
 struct EpRunSettings {

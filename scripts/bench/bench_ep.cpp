@@ -173,8 +173,8 @@ int main(int argc, char** argv) {
       {EpScheme::semi_implicit, 0.1, chol},  {EpScheme::semi_implicit, 0.25, cg},  {EpScheme::strang, 0.1, cg},
       {EpScheme::strang, 0.25, cg},          {EpScheme::strang, 0.5, cg},          {EpScheme::strang, 0.5, chol},
       {EpScheme::strang, 1.0, cg},           {EpScheme::strang, 2.0, cg}};
-  std::string best_name;
-  double best_total = 1e300, best_rms = 0;
+  std::string best_name, best2_name;
+  double best_total = 1e300, best_rms = 0, best2_total = 1e300, best2_rms = 0, best2_apd = 0;
   for (const auto& c : cases) {
     Stopwatch w;
     const Run r = run(c.s, c.dt, c.ls, cal.d0, cal.r);
@@ -203,13 +203,13 @@ int main(int argc, char** argv) {
                   nb != n ? " (not all nodes activated)" : "");
     md << line;
     std::fprintf(stderr, "%s", line);
-    if (rms < 2.0 && nb == n && total < best_total) {
-      best_total = total;
-      best_rms = rms;
-      best_name = scheme_name(c.s) + (c.s == EpScheme::semi_implicit || c.s == EpScheme::strang
-                                          ? " (" + linear_solver_name(c.ls) + ")" : std::string()) +
-                  " at dt " + std::to_string(c.dt).substr(0, 5) + " ms";
-    }
+    const std::string name = scheme_name(c.s) +
+                             (c.s == EpScheme::semi_implicit || c.s == EpScheme::strang
+                                  ? " (" + linear_solver_name(c.ls) + ")" : std::string()) +
+                             " at dt " + std::to_string(c.dt).substr(0, 5) + " ms";
+    if (rms < 2.0 && nb == n && total < best_total) best_total = total, best_rms = rms, best_name = name;
+    if (rms < 2.0 && apd < 2.0 && nb == n && total < best2_total)
+      best2_total = total, best2_rms = rms, best2_apd = apd, best2_name = name;
   }
   // Eikonal: (a) the cable velocities (0.6 / 0.3 mm/ms: what the calibrated AP model does on a
   // planar front) from the sites' onsets, as simulate-heart runs it; (b) the same velocities
@@ -294,6 +294,12 @@ int main(int argc, char** argv) {
                   "Ratio: the fastest configuration with RMS < 2 ms, %s, %.2f s per beat (setup + stepping, RMS %.3f ms), "
                   "is %.0fx faster than the seed's configuration.\n",
                   best_name.c_str(), best_total / 1000, best_rms, full / best_total);
+    md << line;
+    std::fprintf(stderr, "%s", line);
+    std::snprintf(line, sizeof line,
+                  "With the APD (repolarisation) error under 2 ms too: %s, %.2f s per beat (RMS %.3f ms, APD %.3f ms), "
+                  "%.0fx faster than the seed's configuration.\n",
+                  best2_name.c_str(), best2_total / 1000, best2_rms, best2_apd, full / best2_total);
     md << line;
     std::fprintf(stderr, "%s", line);
   }
