@@ -1,7 +1,9 @@
 #!/bin/sh
 # Remakes sample_data/ with make-phantom (lib/phantom): a static biventricular cine-MRI-like
 # image at 1.5 mm (with its exact surfaces), and a small 4D cine sequence with its ground truth
-# (volumes, rotations, geometry per frame; surfaces left out to keep sample_data/ under 3 MB).
+# (volumes, rotations, geometry per frame; surfaces left out to keep sample_data/ under 3 MB),
+# and a synthetic atlas: another, smaller phantom heart (scripts/atlas_phantom.json) placed
+# elsewhere and tilted, with the seed's seven zones and a known fibre field, at 2 mm.
 #   scripts/make_sample_data.sh [BUILD_DIR]     (default: build)
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -19,8 +21,13 @@ trap 'rm -rf "$tmp"' EXIT
 "$tool" --out "$tmp/cine" --modality mri --frames 10 --spacing 3 3 8 --snr 20 --seed 2 \
         --int16 --no-surfaces -q
 
-rm -rf "$out/static" "$out/cine"
+# 3. Atlas: zones and fibres of another heart (its own shape, position and tilt), 2 mm voxels.
+"$tool" --out "$tmp/atlas" --params "$here/scripts/atlas_phantom.json" --modality labels --static --time 0 \
+        --spacing 2 2 2 --atlas --no-surfaces -q
+
+rm -rf "$out/static" "$out/cine" "$out/atlas"
 mkdir -p "$out"
 mv "$tmp/static" "$out/static"
 mv "$tmp/cine" "$out/cine"
+mv "$tmp/atlas" "$out/atlas"
 du -sh "$out"

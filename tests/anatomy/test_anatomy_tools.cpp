@@ -1,11 +1,20 @@
 // label-mesh and map-fibres on a model meshed from the phantom's ED labels: the model read back
 // by h5py (independent reader) has the four surfaces, every AHA segment, and unit fibres; bad
-// input exits 2 and leaves nothing.
+// input exits 2 and leaves nothing. With sample_data's atlas (another, smaller heart placed and
+// tilted elsewhere), the zones and fibres the tools map onto the sample heart are compared with
+// the sample phantom's own zones and fibre field (the same rules on its own geometry).
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
 
+#include "phantom/phantom.h"
+#include "phantom/phantom_atlas.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -42,6 +51,78 @@ assert np.abs(np.linalg.norm(fib, axis=1) - 1).max() < 1e-6
 print('ok')
 )");
   EXPECT_EQ(py.status, 0) << py.output;
+}
+
+TEST(AnatomyTools, TheSampleAtlasGivesTheSampleHeartItsOwnZonesAndFibres) {
+  const auto dir = test::temp_dir();
+  const std::string d = dir.string(), sample = (test::source_dir() / "sample_data").string();
+  auto r = test::run_tool("mesh-from-image", sample + "/static/labels.nii.gz --labels 1 --out " + d + "/m --atlas " + sample +
+                                                 "/atlas/atlas_zones.nii.gz --atlas-fibres " + sample +
+                                                 "/atlas/atlas_fibres.nii.gz -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // h5py: centroids, zones and fibres of every tet.
+  const auto table = dir / "tets.txt";
+  auto py = test::run_python(R"(
+import h5py, numpy as np
+f = h5py.File(')" + d + R"(/m/heart.h5', 'r')
+p = f['mesh/points'][:]; t = f['mesh/tets'][:]
+z = f['cells/labels'][:]; fib = f['cells/fibres'][:]
+assert z.shape == (t.shape[0],) and fib.shape == (t.shape[0], 3)
+np.savetxt(')" + table.string() + R"(', np.column_stack([p[t].mean(axis=1), z, fib]), fmt='%.6f')
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  const Phantom ph;  // the sample heart (default parameters)
+  std::ifstream in(table);
+  std::size_t n = 0, agree = 0;
+  std::vector<double> angles;
+  std::vector<int> seen(8, 0);
+  for (std::string line; std::getline(in, line); ++n) {
+    std::istringstream ls(line);
+    Vec3 c, f;
+    double z;
+    ls >> c.x() >> c.y() >> c.z() >> z >> f.x() >> f.y() >> f.z();
+    const int zone = static_cast<int>(z);
+    ASSERT_GE(zone, 1);
+    ASSERT_LE(zone, kAtlasZoneCount);
+    ++seen[static_cast<std::size_t>(zone)];
+    ASSERT_NEAR(f.norm(), 1, 1e-5);
+    agree += phantom_atlas_zone(ph, c) == zone;
+    // Fibres in the LV free wall's mid-wall, where both hearts' fields are smooth.
+    const Vec3 X = ph.to_local(c);
+    bool rv_wall = false;
+    if (ph.label_ed_local(X, &rv_wall) != kPhantomMyocardium || rv_wall || X.x() > 0 || X.head<2>().norm() < 10) continue;
+    const double s = phantom_transmural_depth(ph, X, false);
+    if (s < 0.25 || s > 0.75 || X.z() > ph.base_level_mm() - 5) continue;
+    angles.push_back(std::acos(std::min(1.0, std::abs(f.dot(phantom_fibre(ph, c))))) * 180 / 3.14159265358979323846);
+  }
+  ASSERT_GT(n, 10000u);
+  for (int zone = 1; zone <= kAtlasZoneCount; ++zone) EXPECT_GT(seen[static_cast<std::size_t>(zone)], 0) << zone;
+  // The atlas is another heart: its zones land within a few mm of the sample's own, not exactly.
+  EXPECT_GT(static_cast<double>(agree) / n, 0.8) << agree << " of " << n;
+  // Its fibres, carried by the alignment, follow the sample's own field. The helix turns 12
+  // degrees per mm across the wall, and the two hearts are not exactly similar, so a few tenths
+  // of a mm of misplacement cost a few degrees: 95% within 10 degrees.
+  ASSERT_GT(angles.size(), 500u);
+  std::sort(angles.begin(), angles.end());
+  const double median = angles[angles.size() / 2], p95 = angles[angles.size() * 95 / 100];
+  EXPECT_LT(p95, 10.0);
+  std::cout << "sample atlas -> sample heart: " << 100.0 * agree / n << "% of tets in the sample's own zone; mid-wall LV "
+            << "fibres against the sample's field: median " << median << " deg, 95% " << p95 << " deg\n";
+
+  // Bad input: a scalar image as the fibre vectors, an atlas far from the mesh with --align none.
+  r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/bad.h5 --vectors " + sample + "/atlas/atlas_zones.nii.gz");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("atlas_zones.nii.gz"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m" / "bad.h5"));
+  r = test::run_tool("label-mesh", d + "/m/heart.h5 " + d + "/m/bad.h5 --atlas " + sample +
+                                       "/atlas/atlas_zones.nii.gz --align none");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("overlap"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m" / "bad.h5"));
+  // The stored alignment is reused by map-fibres.
+  r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/again.h5 --vectors " + sample + "/atlas/atlas_fibres.nii.gz");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("stored atlas alignment"), std::string::npos) << r.output;
 }
 
 }  // namespace proheart
