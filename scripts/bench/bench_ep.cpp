@@ -116,6 +116,22 @@ int main(int argc, char** argv) {
     out.r = solver.run(rs);
     return out;
   };
+  // The transverse cable front with the seed's r = 0.25 (and the calibrated d0).
+  std::string seed_r_across;
+  {
+    CableParams c;
+    c.h = cable_cell_for_mean_edge(h);
+    c.across = true;
+    c.ep = base;
+    c.ep.conductivity.fibres.resize(0, 3);
+    c.ep.scheme = EpScheme::rk4;
+    c.ep.dt_ms = ref_dt;
+    c.ep.conductivity.r = 0.25;
+    const auto m = measure_cable_cv(c);
+    char b[96];
+    std::snprintf(b, sizeof b, "%.3f mm/ms", m.cv_mm_per_ms);
+    seed_r_across = m.blocked ? "blocked" : b;
+  }
   const Run ref = run(EpScheme::rk4, ref_dt, EpLinearSolver::cg, cal.d0, cal.r);
   const Run ref2 = run(EpScheme::rk4, 2 * ref_dt, EpLinearSolver::cg, cal.d0, cal.r);
   double tmax = 0, tmin = 1e300;
@@ -138,10 +154,10 @@ int main(int argc, char** argv) {
   std::snprintf(line, sizeof line,
                 "Model: the seed's simplified Aliev-Panfilov, %.4f ms/unit (APD50 300 ms). Conductivity calibrated on "
                 "cables of h = %.2f mm (RK4, dt %.2f ms; %.2f s) for %.1f / %.1f mm/ms along / across: d0 %.4f "
-                "mm^2/unit (analytic %.4f), r %.4f (the seed's r = 0.25 blocks the transverse front at this h), "
+                "mm^2/unit (analytic %.4f), r %.4f (with the seed's r = 0.25 the transverse cable front is %s), "
                 "measured %.4f / %.4f mm/ms.\n",
                 base.units.ms_per_unit, h, ref_dt, cal_ms / 1000, cv_along, cv_across, cal.d0, cal.d0_analytic, cal.r,
-                cal.cv_along, cal.cv_across);
+                seed_r_across.c_str(), cal.cv_along, cal.cv_across);
   md << line;
   std::snprintf(line, sizeof line,
                 "One full beat: %.0f ms of simulated time (every node activates and repolarises). Reference: RK4, "
@@ -270,10 +286,32 @@ int main(int argc, char** argv) {
     }
   }
   eik_line("fitted to the AP map", sa, sx, true);
-  md << "\nThe eikonal's velocities are the cable's (what the calibrated AP model does on a planar front of a structured "
-        "mesh of the same mean edge); the fitted row gives the velocities the AP model shows on this mesh, and what "
-        "error is left with them (front curvature near the small sites, collisions, the AP front's finite width on "
-        "coarse tets).\n";
+  {
+    // Where the fitted eikonal's residual lies: by thirds of the reference activation time.
+    EikonalResult e;
+    eik(sa, sx, true, &e);
+    md << "\nThe eikonal's velocities are the cable's (what the calibrated AP model does on a planar front of a "
+          "structured mesh of the same mean edge); the fitted row gives the velocities the AP model shows on this "
+          "mesh, and the error left with them. That residual, by thirds of the reference's activation time (mean / RMS "
+          "of eikonal minus AP, ms):";
+    for (int k = 0; k < 3; ++k) {
+      double sum = 0, sum2 = 0;
+      long c = 0;
+      const double lo = tmin + k * (tmax - tmin) / 3, hi = tmin + (k + 1) * (tmax - tmin) / 3 + 1e-9;
+      for (long i = 0; i < n; ++i) {
+        const double t = ref.r.activation_ms[i];
+        if (t < lo || t >= hi || e.activation_ms[i] < 0) continue;
+        const double dlt = e.activation_ms[i] - t;
+        sum += dlt, sum2 += dlt * dlt, ++c;
+      }
+      std::snprintf(line, sizeof line, "%s %.0f-%.0f ms: %.2f / %.2f (%ld nodes)", k ? ";" : "", lo, hi, c ? sum / c : 0.0,
+                    c ? std::sqrt(sum2 / c) : 0.0, c);
+      md << line;
+    }
+    md << ". It does not grow with the activation time, so it is not a velocity error but a local one: what the "
+          "eikonal does not model (the AP front's finite width and its slowing where it is curved, near the small "
+          "sites, on tets of ~4 mm) and the eikonal's own first-order error on such tets.\n";
+  }
   // The seed's configuration: RK4 at 5e-4 model units, timed over 10 ms and extrapolated.
   {
     MonodomainParams p = base;
