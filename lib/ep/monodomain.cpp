@@ -222,9 +222,18 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
 
   // u <- A^-1 rhs (semi_implicit, strang): CG warm-started from the current u, or the factor.
   const long cg_before = cg_ ? cg_->total_iterations() : 0, cg_solves_before = cg_ ? cg_->solves() : 0;
+  long cur_step = 0;
   auto linear_solve = [&] {
-    if (cg_) cg_->solve(rhs, u);
-    else solver_->solve(rhs, u);
+    try {
+      if (cg_) cg_->solve(rhs, u);
+      else solver_->solve(rhs, u);
+    } catch (const NumericalError& e) {
+      std::ostringstream os;
+      os << "aliev-panfilov " << scheme_name(p_.scheme) << " failed at step " << cur_step + 1 << " (t = "
+         << (cur_step + 1) * p_.dt_ms << " ms) with dt = " << p_.dt_ms << " ms: " << e.what()
+         << "; use a smaller step, e.g. dt_ms = " << 0.5 * p_.dt_ms;
+      throw NumericalError(os.str());
+    }
   };
 
   double next_save = 0;
@@ -250,6 +259,7 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
   Stopwatch watch;
   const double safe_ms = 0.5 * p_.dt_ms;
   for (long step = 0; step < nsteps; ++step) {
+    cur_step = step;
     const double t0 = step * p_.dt_ms;
     // Stimulus current of this step.
     for (const Stimulus& S : st.stimuli)

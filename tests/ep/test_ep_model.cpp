@@ -218,19 +218,29 @@ TEST(Monodomain, StepAboveExplicitBoundRefused) {
 
 TEST(Monodomain, BlowUpCaughtNeverNaN) {
   const Cable c = cable(5, 0.25);
-  MonodomainParams p = model_units(EpScheme::forward_euler, 0.005);
-  p.conductivity.r = 1.0;
-  const MonodomainSolver solver(c.mesh, p, "cable");
-  EpRunSettings rs;
-  rs.duration_ms = 5;
-  rs.stimuli = {Stimulus{"huge", c.left, 0, 1, 1e9, 0, 1}};  // drives u to runaway
-  try {
-    solver.run(rs);
-    FAIL() << "runaway not detected";
-  } catch (const NumericalError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find("at step"), std::string::npos) << w;
-    EXPECT_NE(w.find("dt_ms ="), std::string::npos) << w;
+  // Every scheme and implicit solver: the runaway (or the NaN it makes inside a Strang reaction
+  // step, before the linear solve) is reported with the step and a smaller step.
+  struct Case { EpScheme s; EpLinearSolver l; double dt; };
+  for (const Case k : {Case{EpScheme::forward_euler, EpLinearSolver::cg, 0.005},
+                       Case{EpScheme::semi_implicit, EpLinearSolver::cg, 0.005},
+                       Case{EpScheme::strang, EpLinearSolver::cg, 0.005}, Case{EpScheme::strang, EpLinearSolver::cholmod, 0.005},
+                       Case{EpScheme::strang, EpLinearSolver::cg, 0.5}, Case{EpScheme::strang, EpLinearSolver::cholmod, 0.5}}) {
+    MonodomainParams p = model_units(k.s, k.dt);
+    p.linear_solver = k.l;
+    p.conductivity.r = 1.0;
+    const MonodomainSolver solver(c.mesh, p, "cable");
+    EpRunSettings rs;
+    rs.duration_ms = 5;
+    rs.stimuli = {Stimulus{"huge", c.left, 0, 1, 1e9, 0, 1}};  // drives u to runaway
+    try {
+      solver.run(rs);
+      ADD_FAILURE() << "runaway not detected: " << scheme_name(k.s);
+    } catch (const NumericalError& e) {
+      const std::string w = e.what();
+      std::printf("  %s\n", w.c_str());
+      EXPECT_NE(w.find("at step"), std::string::npos) << w;
+      EXPECT_NE(w.find("dt_ms ="), std::string::npos) << w;
+    }
   }
 }
 
