@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "core/error.h"
 #include "core/point_grid.h"
@@ -52,14 +53,30 @@ std::vector<int> aha_segments(const TetMesh& mesh, const SurfaceMap& surfaces, c
                               const AhaParams& params) {
   PROHEART_REQUIRE(axes.endo_length_mm > 0, "", "lv_endo", "the LV axis has no length");
   const std::vector<int> lv = vertices_of(surfaces, {"lv_endo"});
+  const std::vector<int> rv = vertices_of(surfaces, {"rv_endo"});
   const std::vector<int> other = vertices_of(surfaces, {"epi", "rv_endo"});
   PROHEART_REQUIRE(!lv.empty(), "", "lv_endo", "the model has no LV endocardium");
-  const Points lv_pts = rows_of(mesh.points, lv);
+  const Points lv_pts = rows_of(mesh.points, lv), rv_pts = rows_of(mesh.points, rv);
   const PointGrid lv_grid(lv_pts);
-
-  // RV free wall: farther from the LV endocardium than the LV wall is thick.
+  const bool with_rv = axes.has_rv && !rv.empty();
+  std::unique_ptr<PointGrid> rv_grid;
+  Points rv_normals;  // unit vertex normals of rv_endo, into the RV cavity
+  if (with_rv) {
+    rv_grid = std::make_unique<PointGrid>(rv_pts);
+    std::vector<int> row_of(static_cast<std::size_t>(mesh.point_count()), -1);
+    for (std::size_t i = 0; i < rv.size(); ++i) row_of[static_cast<std::size_t>(rv[i])] = static_cast<int>(i);
+    rv_normals = Points::Zero(rv_pts.rows(), 3);
+    const Triangles& F = surfaces.at("rv_endo");
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+      const Vec3 a = mesh.points.row(F(f, 0)), b = mesh.points.row(F(f, 1)), cc = mesh.points.row(F(f, 2));
+      const Vec3 n = (b - a).cross(cc - a);  // area-weighted; outward of the myocardium = into the cavity
+      for (int k = 0; k < 3; ++k) rv_normals.row(row_of[static_cast<std::size_t>(F(f, k))]) += n.transpose();
+    }
+    rv_normals.rowwise().normalize();
+  }
+  // Beyond this distance from the LV endocardium a tet is not LV wall whatever the side rule says.
   double max_lv_distance = std::numeric_limits<double>::infinity();
-  if (axes.has_rv && !other.empty()) {
+  if (with_rv) {
     const Points other_pts = rows_of(mesh.points, other);
     const PointGrid other_grid(other_pts);
     std::vector<double> thickness;
@@ -68,14 +85,23 @@ std::vector<int> aha_segments(const TetMesh& mesh, const SurfaceMap& surfaces, c
     std::nth_element(thickness.begin(), thickness.begin() + thickness.size() / 2, thickness.end());
     max_lv_distance = params.lv_wall_factor * thickness[thickness.size() / 2];
   }
-
   const double inferior_deg = axes.has_insertions ? axes.angle_deg(axes.inferior_insertion) : 120.0;
   std::vector<int> seg(static_cast<std::size_t>(mesh.tet_count()), 0);
   for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) {
     Vec3 c = Vec3::Zero();
     for (int k = 0; k < 4; ++k) c += mesh.points.row(mesh.tets(t, k)).transpose();
     c /= 4.0;
-    if (lv_grid.nearest(c).distance > max_lv_distance) continue;
+    const PointGrid::Hit l = lv_grid.nearest(c);
+    if (l.distance > max_lv_distance) continue;
+    if (with_rv) {
+      // RV free wall: nearer the RV endocardium than the LV's, and the LV endocardium lies
+      // across the RV cavity: within 60 degrees of the cavity side's normal at the nearest RV
+      // endocardial node. A septal tet has the LV behind it (opposite the normal), an LV wall
+      // tet below the RV cavity has it at about right angles.
+      const PointGrid::Hit r = rv_grid->nearest(c);
+      const Vec3 to_l = lv_pts.row(l.index).transpose() - c;
+      if (r.distance < l.distance && rv_normals.row(r.index).dot(to_l) > 0.5 * l.distance) continue;
+    }
     seg[static_cast<std::size_t>(t)] = aha_segment_of(axes.axial(c) / axes.endo_length_mm, axes.angle_deg(c), inferior_deg);
   }
   return seg;

@@ -5,7 +5,11 @@
 // and the apical cap (17) beyond the cavity. Sectors from the RV anterior insertion, counter-
 // clockwise seen from the apex: basal and mid levels split the septum (anterior to inferior
 // insertion) into two segments and the free wall into four; the apical level has four 90°
-// sectors with the septal one centred on the septum. RV free-wall tets get 0.
+// sectors with the septal one centred on the septum. RV free-wall tets get 0: those nearer the
+// RV endocardium than the LV endocardium and that see the LV endocardium across the RV cavity
+// (within 60° of the RV endocardium's normal into the cavity at the nearest node; a septal tet
+// has the LV endocardium behind it), and those farther from the LV endocardium than
+// lv_wall_factor median LV wall thicknesses.
 //   basal: 1 anterior, 2 anteroseptal, 3 inferoseptal, 4 inferior, 5 inferolateral, 6 anterolateral
 //   mid: 7..12 in the same order; apical: 13 anterior, 14 septal, 15 inferior, 16 lateral; 17 apex.
 
@@ -17,8 +21,8 @@
 namespace proheart {
 
 struct AhaParams {
-  /// A tet belongs to the LV (septum included) when its centroid is within this multiple of the
-  /// median LV wall thickness from the LV endocardium; farther tets are RV free wall (0).
+  /// Tets farther from the LV endocardium than this multiple of the median LV wall thickness
+  /// are RV free wall (0) whatever their side.
   double lv_wall_factor = 1.6;
 };
 

@@ -172,13 +172,13 @@ LvAxes compute_lv_axes(const Points& P, const SurfaceMap& surfaces, AxisMethod m
 
   if (ax.has_rv) {
     // RV insertions: the two angular ends of the RV cavity around the LV axis (where the RV
-    // free wall joins the septum), taken at mid level as the mean of the RV endocardial nodes
-    // in the outermost 3% of angles on each side.
+    // free wall joins the septum), taken at mid level (the middle fifth of the LV cavity's
+    // length) as the mean of the RV endocardial nodes in the outermost 3% of angles on each side.
     std::vector<std::pair<double, int>> ang;
     for (int v : vertices_of(rv_it->second)) {
       const Vec3 p = row(P, v);
       const double xi = ax.axial(p) / ax.endo_length_mm;
-      if (xi < 0.2 || xi > 0.8) continue;
+      if (xi < 0.4 || xi > 0.6) continue;
       const Vec3 d = p - ax.base_center;
       ang.emplace_back(std::atan2(d.dot(ax.anterior), d.dot(ax.rv_direction)), v);
     }

@@ -21,7 +21,8 @@ struct LvAxes {
   Vec3 anterior = Vec3::UnitY();
   bool has_insertions = false;
   /// RV insertions (mm): the anterior and inferior angular ends of the RV cavity around the LV
-  /// axis at mid level, where the RV free wall joins the septum.
+  /// axis at mid level (the middle fifth of the LV cavity's length), where the RV free wall
+  /// joins the septum.
   Vec3 anterior_insertion = Vec3::Zero();
   Vec3 inferior_insertion = Vec3::Zero();
   double inertia_ratio = 0;  ///< largest / middle principal variance of the LV endocardium (> 1.2: elongated)
