@@ -61,6 +61,46 @@ void tag_base(const Points& P, const Triangles& B, const FaceFrames& fr, std::ve
       tag[t] = kBase;
 }
 
+// A patch (the triangles of one tag) must have simple boundary loops: a vertex where its
+// boundary passes twice (a pinch: two wedges of the patch touching at one vertex, as the LV
+// endocardium's rim can be on a coarse mesh) makes the surface non-manifold, and cavity volumes
+// cannot be closed over it. Each pinched vertex's fan takes the tag most of its triangles
+// have, which takes the vertex off every boundary; repeated until no pinch is left.
+void remove_pinches(const Triangles& B, std::vector<int>& tag, Eigen::Index n_points) {
+  std::vector<std::vector<Eigen::Index>> fan(static_cast<std::size_t>(n_points));
+  for (Eigen::Index t = 0; t < B.rows(); ++t)
+    for (int k = 0; k < 3; ++k) fan[static_cast<std::size_t>(B(t, k))].push_back(t);
+  for (int pass = 0; pass < 20; ++pass) {
+    int fixed = 0;
+    for (Eigen::Index v = 0; v < n_points; ++v) {
+      const auto& f = fan[static_cast<std::size_t>(v)];
+      if (f.empty()) continue;
+      // Edges (v, w) of the fan: the tags of the triangles on both sides.
+      std::map<int, std::vector<int>> sides;
+      for (Eigen::Index t : f)
+        for (int k = 0; k < 3; ++k)
+          if (B(t, k) != v) sides[B(t, k)].push_back(tag[static_cast<std::size_t>(t)]);
+      std::map<int, int> boundary_edges;  // per tag
+      for (const auto& [w, tags] : sides)
+        if (tags.size() == 2 && tags[0] != tags[1]) {
+          ++boundary_edges[tags[0]];
+          ++boundary_edges[tags[1]];
+        }
+      bool pinched = false;
+      for (const auto& [k, n] : boundary_edges) pinched = pinched || n > 2;
+      if (!pinched) continue;
+      std::map<int, int> count;
+      for (Eigen::Index t : f) ++count[tag[static_cast<std::size_t>(t)]];
+      const int major = std::max_element(count.begin(), count.end(), [](const auto& a, const auto& b) {
+                          return a.second < b.second;
+                        })->first;
+      for (Eigen::Index t : f) tag[static_cast<std::size_t>(t)] = major;
+      ++fixed;
+    }
+    if (fixed == 0) return;
+  }
+}
+
 }  // namespace
 
 SurfaceMap tag_surfaces_from_labels(const TetMesh& mesh, const Labels3& labels, const SurfaceTagParams& p) {
@@ -87,6 +127,7 @@ SurfaceMap tag_surfaces_from_labels(const TetMesh& mesh, const Labels3& labels, 
   PROHEART_REQUIRE(std::count(tag.begin(), tag.end(), kLv) > 0, "", "lv_endo",
                    "no boundary triangle of the mesh faces the LV cavity label " << p.lv_blood_label);
   tag_base(mesh.points, B, fr, tag, p.base_angle_deg, p.base_band_mm > 0 ? p.base_band_mm : std::max(2.0, vmax));
+  remove_pinches(B, tag, mesh.point_count());
   return collect(B, tag);
 }
 
@@ -186,6 +227,7 @@ SurfaceMap tag_surfaces_from_geometry(const TetMesh& mesh, const GeometryTagPara
     else if (comp[t] >= 0 && comp[t] == rv_comp) tag[t] = kRv;
   }
   tag_base(mesh.points, B, fr, tag, p.base_angle_deg, p.base_band_mm);
+  remove_pinches(B, tag, mesh.point_count());
   return collect(B, tag);
 }
 

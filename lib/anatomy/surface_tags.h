@@ -4,6 +4,8 @@
 // Each boundary triangle of the mesh (oriented outward from the myocardium) gets one tag. From
 // the label image the mesh came from, a triangle is endocardial when the cavity label lies just
 // outside it; otherwise it is epicardial, or basal when it faces the base direction at the base.
+// Every surface has simple boundary loops: where a surface's boundary would pass twice through
+// one vertex (a pinch, on coarse meshes), that vertex's triangles all take their majority tag.
 
 #include <map>
 #include <string>

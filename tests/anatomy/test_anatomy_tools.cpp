@@ -125,4 +125,32 @@ np.savetxt(')" + table.string() + R"(', np.column_stack([p[t].mean(axis=1), z, f
   EXPECT_NE(r.output.find("stored atlas alignment"), std::string::npos) << r.output;
 }
 
+TEST(AnatomyTools, TaggedSurfacesHaveSimpleBoundaryLoopsOnACoarseMesh) {
+  // At 2 mm voxels the LV endocardium's rim once came out pinched (two boundary edges leaving
+  // one vertex), which heart-report refuses. h5py checks every surface of the model.
+  const auto dir = test::temp_dir();
+  const std::string d = dir.string();
+  auto r = test::run_tool("make-phantom", "--out " + d + "/ed --modality labels --static --spacing 2 2 2 --no-surfaces -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = test::run_tool("mesh-from-image", d + "/ed/labels.nii.gz --labels 1 --no-fibres --out " + d + "/m -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = test::run_python(R"(
+import h5py, collections
+f = h5py.File(')" + d + R"(/m/heart.h5', 'r')
+assert len(f['surfaces']) == 4, list(f['surfaces'])
+for name in f['surfaces']:
+    tri = f['surfaces'][name][:]
+    edges = collections.Counter()
+    for a, b, c in tri:
+        for e in ((a, b), (b, c), (c, a)):
+            edges[e] += 1
+    starts = collections.Counter(a for (a, b) in edges if (b, a) not in edges)
+    bad = [v for v, n in starts.items() if n > 1]
+    assert not bad, (name, len(bad), bad[:5])
+    assert all(n == 1 for n in edges.values()), name
+print('ok')
+)");
+  EXPECT_EQ(py.status, 0) << py.output;
+}
+
 }  // namespace proheart
