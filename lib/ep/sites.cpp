@@ -90,8 +90,13 @@ std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& 
     s.side = side;
     s.center = P.row(bi).transpose();
     s.stimulus.name = name;
-    for (int i : nodes)
-      if ((P.row(i).transpose() - s.center).norm() <= p.radius_mm) s.stimulus.nodes.push_back(i);
+    std::vector<std::pair<double, int>> by_distance;
+    for (int i : nodes) by_distance.emplace_back((P.row(i).transpose() - s.center).norm(), i);
+    std::sort(by_distance.begin(), by_distance.end());
+    for (std::size_t q = 0; q < by_distance.size(); ++q)
+      if (by_distance[q].first <= p.radius_mm || static_cast<int>(q) < p.min_nodes)
+        s.stimulus.nodes.push_back(by_distance[q].second);
+    std::sort(s.stimulus.nodes.begin(), s.stimulus.nodes.end());
     s.stimulus.onset_ms = onset;
     s.stimulus.duration_ms = p.duration_ms;
     s.stimulus.amplitude = p.amplitude;

@@ -36,6 +36,10 @@ struct ActivationSite {
 
 struct DurrerSiteParams {
   double radius_mm = 6.0;        ///< each site: endocardial nodes within this radius of its centre
+  /// ... and at least this many (the nearest ones): on a coarse mesh a site of one or two nodes
+  /// cannot drive the diffusive load of its neighbours (source-sink mismatch) and the
+  /// Aliev-Panfilov front starts late or not at all.
+  int min_nodes = 8;
   double lv_onset_ms = 0.0;      ///< LV sites' onset
   double rv_onset_ms = 5.0;      ///< RV site's onset (Durrer: the RV starts ~5-10 ms later)
   double duration_ms = 4.0;
@@ -51,7 +55,7 @@ struct DurrerSiteParams {
 ///    anterior), "lv_posterior_paraseptal" (theta -45 deg, h 0.35: a third from the apex),
 ///    "rv_anterior" (on rv_endo at theta +60 deg, h 0.5: near the anterior papillary muscle).
 /// Each centre is the endocardial node nearest the target (height and angle); the site's nodes
-/// are that surface's nodes within radius_mm.
+/// are that surface's nodes within radius_mm, or its min_nodes nearest if those are fewer.
 /// Throws InputError (field "surfaces/lv_endo" or "surfaces/rv_endo") if a surface is missing
 /// or the axes have no RV direction.
 std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -227,6 +228,23 @@ TEST(DurrerSites, PlacedFromAnatomy) {
   EXPECT_EQ(by["rv_anterior"].side, "rv");
   EXPECT_GT(angle(by["rv_anterior"].center), 30);
   EXPECT_NEAR(std::hypot(by["rv_anterior"].center.x(), by["rv_anterior"].center.y()), 30, 1e-6);
+  // A radius smaller than the node spacing still gives each site its min_nodes nearest nodes.
+  DurrerSiteParams tiny;
+  tiny.radius_mm = 0.1;
+  for (const auto& s : durrer_sites(v.mesh, v.surfaces, tiny)) {
+    ASSERT_EQ(static_cast<int>(s.stimulus.nodes.size()), tiny.min_nodes) << s.stimulus.name;
+    const auto& surf = v.surfaces.at(s.side == "lv" ? "lv_endo" : "rv_endo");
+    double farthest = 0;
+    for (int i : s.stimulus.nodes) farthest = std::max(farthest, (v.mesh.points.row(i).transpose() - s.center).norm());
+    // No node of the surface outside the site is nearer than its farthest node.
+    for (Eigen::Index f = 0; f < surf.rows(); ++f)
+      for (int a = 0; a < 3; ++a) {
+        const int j = surf(f, a);
+        if (std::find(s.stimulus.nodes.begin(), s.stimulus.nodes.end(), j) == s.stimulus.nodes.end()) {
+          EXPECT_GE((v.mesh.points.row(j).transpose() - s.center).norm(), farthest - 1e-9) << s.stimulus.name;
+        }
+      }
+  }
   auto no_rv = v.surfaces;
   no_rv.erase("rv_endo");
   try {
