@@ -27,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <set>
+#include <sstream>
 
 #include "anatomy/anatomy.h"
 #include "core/atomic_file.h"
@@ -237,6 +238,7 @@ int main(int argc, char** argv) {
     HeartModel model;
     model.mesh = mesh;
     FieldMap cell_data;
+    std::string anatomy_summary = "no anatomy";
     if (anatomy) {
       ap.fibres = fibres;
       const Anatomy an = build_anatomy(mesh, o_lab->count() ? &L : nullptr, ap, atlas);
@@ -251,6 +253,14 @@ int main(int argc, char** argv) {
       model.metadata["anatomy"] = an.summary;
       cell_data["aha"] = Eigen::Map<const Eigen::VectorXi>(an.aha.data(), static_cast<Eigen::Index>(an.aha.size())).cast<double>();
       if (fibres) cell_data["fibres"] = an.fibres.fibres;
+      std::ostringstream as;
+      as << "surfaces";
+      for (const auto& [sname, tri] : an.surfaces) as << ' ' << sname;
+      as << ", AHA segments";
+      if (!an.zones.empty())
+        as << ", atlas zones (alignment RMS " << an.alignment.rms_mm << " mm, scale " << an.alignment.mesh_to_atlas.scale() << ")";
+      if (fibres) as << ", fibres " << (atlas.vectors ? "from " + atlas_fibres_path : std::string("LDRB"));
+      anatomy_summary = as.str();
     } else {
       model.surfaces["boundary"] = boundary_faces(mesh);
     }
@@ -285,6 +295,7 @@ int main(int argc, char** argv) {
     std::cout << "mesh-from-image: " << voxels << " voxels -> " << mc_faces << " -> " << surface.face_count()
               << " faces (Hausdorff " << hausdorff << " mm) -> " << q.tets << " tets, " << mesh.point_count()
               << " points, min dihedral " << q.min_dihedral_deg << " deg, " << q.inverted << " inverted; "
+              << anatomy_summary << "; "
               << total.elapsed_ms() / 1000 << " s -> " << h5.string() << '\n';
     return 0;
   });
