@@ -6,7 +6,7 @@
 // simulate-heart does); the eikonal's time and RMS error against the reference's activation map;
 // and the seed's configuration (RK4 at 5e-4 model units) timed on a short run and extrapolated.
 //
-//   bench_ep MODEL.h5 OUT.md "machine line"
+//   bench_ep MODEL.h5 OUT.md "machine line"      (also writes OUT.csv: one row per scheme x dt)
 //
 // Model: the seed's simplified Aliev-Panfilov, ms/unit from APD50 = 300 ms, targets 0.6 mm/ms
 // along and 0.3 mm/ms across the fibres (d0 and r calibrated on cables of the mesh's mean edge
@@ -189,6 +189,12 @@ int main(int argc, char** argv) {
       {EpScheme::semi_implicit, 0.1, chol},  {EpScheme::semi_implicit, 0.25, cg},  {EpScheme::strang, 0.1, cg},
       {EpScheme::strang, 0.25, cg},          {EpScheme::strang, 0.5, cg},          {EpScheme::strang, 0.5, chol},
       {EpScheme::strang, 1.0, cg},           {EpScheme::strang, 2.0, cg}};
+  // The same rows as CSV beside the table (scripts/bench/bench_ep.sh plots them).
+  std::string csv_path = out;
+  if (csv_path.size() > 3 && csv_path.substr(csv_path.size() - 3) == ".md") csv_path.resize(csv_path.size() - 3);
+  csv_path += ".csv";
+  std::ostringstream csv;
+  csv << "scheme,solver,dt_ms,total_s,rms_activation_ms,rms_apd_ms\n";
   std::string best_name, best2_name;
   double best_total = 1e300, best_rms = 0, best2_total = 1e300, best2_rms = 0, best2_apd = 0;
   for (const auto& c : cases) {
@@ -219,6 +225,9 @@ int main(int argc, char** argv) {
                   nb != n ? " (not all nodes activated)" : "");
     md << line;
     std::fprintf(stderr, "%s", line);
+    csv << scheme_name(c.s) << ','
+        << (c.s == EpScheme::semi_implicit || c.s == EpScheme::strang ? linear_solver_name(c.ls) : "-") << ',' << c.dt
+        << ',' << total / 1000 << ',' << rms << ',' << apd << '\n';
     const std::string name = scheme_name(c.s) +
                              (c.s == EpScheme::semi_implicit || c.s == EpScheme::strang
                                   ? " (" + linear_solver_name(c.ls) + ")" : std::string()) +
@@ -248,6 +257,7 @@ int main(int argc, char** argv) {
     *res = eikonal_activation(mesh, ep, model_path);
     return rms_difference_ms(res->activation_ms, ref.r.activation_ms);
   };
+  md << "\nThe same rows: `ep.csv`; wall time against error: `ep.png`.\n";
   md << "\n| eikonal (fast marching) | velocities along / across (mm/ms) | sources | time (s) | RMS act. error (ms) | "
         "max act. error (ms) | heap pops / nodes |\n|---|---|---|---|---|---|---|\n";
   auto eik_line = [&](const char* what, double sa, double sx, bool from_ap) {
@@ -344,6 +354,7 @@ int main(int argc, char** argv) {
   md << "\nGoals: one full beat < 5 s with RMS activation error < 2 ms; eikonal < 0.2 s. No EP peer is packaged in Debian "
         "(openCARP, Chaste are not), so the peer here is the seed's own configuration (RK4 at dt = 5e-4 units).\n";
   std::ofstream(out) << md.str();
+  std::ofstream(csv_path) << csv.str();
   std::cout << md.str();
   return 0;
 }
