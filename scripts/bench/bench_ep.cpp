@@ -142,11 +142,11 @@ int main(int argc, char** argv) {
                ref.r.wall_ms / 1000, tmax, count_set(ref.r.activation_ms), n, count_set(ref.r.repolarisation_ms));
 
   std::ostringstream md;
-  char line[512];
+  char line[1024];
   md << "# Electrophysiology benchmark (`scripts/bench/bench_ep.sh`)\n\n" << machine << "\n\n";
   std::snprintf(line, sizeof line,
-                "Mesh: the biventricular model `mesh-from-image sample_data/static/labels.nii.gz --labels 1` makes "
-                "(made in the same run): %ld tets, %ld nodes, mean edge %.2f mm, surfaces lv_endo/rv_endo/epi/base, "
+                "Mesh: the biventricular model of `scripts/run_sample.sh` (`mesh-from-image sample_data/static/labels.nii.gz "
+                "--labels 1 --atlas sample_data/atlas/atlas_zones.nii.gz`, made in the same run): %ld tets, %ld nodes, mean edge %.2f mm, surfaces lv_endo/rv_endo/epi/base, "
                 "LDRB fibres; the 4 Durrer-like sites of simulate-heart (%zu, %zu, %zu, %zu nodes; LV 0 ms, RV 5 ms).\n",
                 static_cast<long>(mesh.tet_count()), n, h, stim[0].nodes.size(), stim[1].nodes.size(),
                 stim[2].nodes.size(), stim[3].nodes.size());

@@ -1,7 +1,7 @@
 #!/bin/bash
 # Electrophysiology benchmark: builds mesh-from-image and the bench_ep driver
 # (scripts/bench/bench_ep.cpp) in a proheart build folder, meshes the sample label image into
-# the biventricular heart model (as scripts/run_sample.sh does, into a temporary folder), runs
+# the biventricular heart model exactly as scripts/run_sample.sh does (into a temporary folder), runs
 # the benchmark on it and writes scripts/bench/results/ep.md (+ ep.csv, ep.png: time against error).
 #   Usage: scripts/bench/bench_ep.sh [BUILD_DIR]      (default: build)
 set -euo pipefail
@@ -11,7 +11,8 @@ build="${1:-$src/build}"
 cmake --build "$build" --target mesh-from-image bench_ep -j2 >/dev/null
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-"$build/bin/mesh-from-image" "$src/sample_data/static/labels.nii.gz" --labels 1 --out "$work/sample" >"$work/mesh.log" 2>&1 \
+"$build/bin/mesh-from-image" "$src/sample_data/static/labels.nii.gz" --labels 1 \
+  --atlas "$src/sample_data/atlas/atlas_zones.nii.gz" --out "$work/sample" >"$work/mesh.log" 2>&1 \
   || { cat "$work/mesh.log"; exit 1; }
 tail -n 1 "$work/mesh.log" >&2
 cpu="$(lscpu | sed -n 's/^Model name:[[:space:]]*//p' | head -n 1)"
