@@ -69,6 +69,8 @@ int main(int argc, char** argv) {
       const VectorFibres vf = map_vector_fibres(model.mesh, vectors, mesh_to_image, {}, vectors_path);
       model.fibres = vf.fibres;
       model.sheets.resize(0, 3);
+      if (model.surfaces.count("lv_endo") && model.surfaces.count("epi"))
+        model.sheets = sheets_for_fibres(model.mesh, model.surfaces, vf.fibres, p);  // LDRB's, orthogonal to f
       model.metadata["fibres"] = {{"method", "vector image"}, {"file", vectors_path}, {"alignment", how},
                                   {"tets_interpolated", vf.interpolated}, {"tets_nearest_voxel", vf.nearest},
                                   {"mean_coherence", vf.mean_coherence}, {"model", in}};

@@ -52,7 +52,10 @@ void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an) {
                                               atlas.vectors_source);
     an.fibres = FibreField{};
     an.fibres.fibres = vf.fibres;
+    if (an.surfaces.count("lv_endo") && an.surfaces.count("epi"))
+      an.fibres.sheets = sheets_for_fibres(mesh, an.surfaces, vf.fibres);
     an.summary["fibres"] = {{"method", "vector image"},
+                            {"sheets", an.fibres.sheets.rows() > 0 ? "LDRB sheet orthogonalised to the fibre" : "none"},
                             {"file", atlas.vectors_source},
                             {"tets_interpolated", vf.interpolated},
                             {"tets_nearest_voxel", vf.nearest},

@@ -50,7 +50,8 @@ struct Anatomy {
 /// Tags the surfaces (from `labels` when not null, else from geometry), computes the LV axes,
 /// the AHA segments and (optionally) the fibres of `mesh`. With an atlas: aligns it
 /// (atlas_alignment.h), labels the tets with its zones (atlas.h) and, when it has vectors,
-/// maps the fibres from them instead of LDRB (sheets are then left empty).
+/// maps the fibres from them instead of LDRB (the sheets are then LDRB's sheet direction made
+/// orthogonal to the mapped fibre).
 Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& params = {},
                       const AtlasInput& atlas = {});
 

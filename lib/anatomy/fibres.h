@@ -82,6 +82,13 @@ struct VectorFibres {
 VectorFibres map_vector_fibres(const TetMesh& mesh, const VectorImage3& vectors, const AffineMap& mesh_to_image,
                                const VectorFibreParams& params = {}, const std::string& source = "vectors");
 
+/// Sheet directions for fibres that came from elsewhere (a vector image): LDRB's sheet direction
+/// (transmural at beta = 0) of `mesh` with its tagged `surfaces` ("lv_endo", "epi" needed),
+/// made orthogonal to each fibre and normalised; where it is (nearly) parallel to the fibre,
+/// any unit normal to the fibre.
+Points sheets_for_fibres(const TetMesh& mesh, const SurfaceMap& surfaces, const Points& fibres,
+                         const LdrbParams& params = {});
+
 /// The voxels with a non-zero, finite vector, as a mask (to align a vector image without
 /// zones to a mesh).
 Mask3 vector_support(const VectorImage3& vectors);

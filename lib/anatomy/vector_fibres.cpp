@@ -15,6 +15,18 @@ bool usable(const Eigen::Vector3f& v) { return v.allFinite() && v.squaredNorm() 
 
 }  // namespace
 
+Points sheets_for_fibres(const TetMesh& mesh, const SurfaceMap& surfaces, const Points& fibres,
+                         const LdrbParams& params) {
+  const FibreField rule = ldrb_fibres(mesh, surfaces, params);
+  Points sheets(fibres.rows(), 3);
+  for (Eigen::Index t = 0; t < fibres.rows(); ++t) {
+    const Vec3 f = fibres.row(t).transpose(), s0 = rule.sheets.row(t).transpose();
+    const Vec3 sh = s0 - s0.dot(f) * f;
+    sheets.row(t) = (sh.norm() > 1e-3 ? sh.normalized() : f.unitOrthogonal()).transpose();
+  }
+  return sheets;
+}
+
 Mask3 vector_support(const VectorImage3& vectors) {
   Mask3 m = vectors.like<std::uint8_t>(0);
   for (std::size_t i = 0; i < vectors.size(); ++i) m[i] = usable(vectors[i]) ? 1 : 0;

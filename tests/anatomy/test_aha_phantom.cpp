@@ -13,6 +13,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "aha_volumes.h"
 #include "anatomy/aha.h"
 #include "anatomy/lv_axes.h"
 #include "anatomy/surface_tags.h"
@@ -24,13 +25,6 @@ namespace proheart {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-double ellipsoid_slab(double a, double c, double z1, double z2) {
-  z1 = std::max(z1, -c), z2 = std::min(z2, c);
-  if (z2 <= z1) return 0;
-  const auto F = [&](double z) { return z - z * z * z / (3 * c * c); };
-  return kPi * a * a * (F(z2) - F(z1));
-}
 
 }  // namespace
 
@@ -46,12 +40,8 @@ TEST(Aha, SegmentVolumesOfThePhantomMatchTheAnalyticVolumes) {
   const SurfaceMap s = tag_surfaces_from_labels(mesh, L);
   const LvAxes ax = compute_lv_axes(mesh.points, s);
   const std::vector<int> seg = aha_segments(mesh, s, ax);
-  std::vector<double> vol(18, 0);
-  for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) {
-    const Vec3 p0 = mesh.points.row(mesh.tets(t, 0)), p1 = mesh.points.row(mesh.tets(t, 1)),
-               p2 = mesh.points.row(mesh.tets(t, 2)), p3 = mesh.points.row(mesh.tets(t, 3));
-    vol[static_cast<std::size_t>(seg[static_cast<std::size_t>(t)])] += (p1 - p0).cross(p2 - p0).dot(p3 - p0) / 6000;
-  }
+  std::vector<double> vol = test::segment_volumes(mesh, seg);
+  for (double& v : vol) v /= 1000;  // mL
 
   // Analytic.
   const double a = p.lv_endo_radius_mm, c = p.lv_endo_half_length_mm, A = a + p.lv_wall_mm,
@@ -59,9 +49,9 @@ TEST(Aha, SegmentVolumesOfThePhantomMatchTheAnalyticVolumes) {
   double w = 0;
   for (int k = 0; k <= 400; ++k) w = std::max(w, ph.rv_half_angle(h - (0.4 + 0.2 * k / 400.0) * (h + c)));
   const double third = (h + c) / 3;
-  auto shell_ml = [&](double z1, double z2) { return (ellipsoid_slab(A, C, z1, z2) - ellipsoid_slab(a, c, z1, z2)) / 1000; };
+  auto shell_ml = [&](double z1, double z2) { return (test::ellipsoid_slab(A, C, z1, z2) - test::ellipsoid_slab(a, c, z1, z2)) / 1000; };
   const double basal = shell_ml(h - third, h), mid = shell_ml(h - 2 * third, h - third), apical = shell_ml(-c, h - 2 * third);
-  const double cap = ellipsoid_slab(A, C, -C, -c) / 1000;
+  const double cap = test::ellipsoid_slab(A, C, -C, -c) / 1000;
   std::vector<double> truth(18, 0);
   const double septal = w / (2 * kPi), free = (2 * kPi - 2 * w) / 4 / (2 * kPi);
   for (int level = 0; level < 2; ++level) {

@@ -66,8 +66,9 @@ TEST(AnatomyTools, TheSampleAtlasGivesTheSampleHeartItsOwnZonesAndFibres) {
 import h5py, numpy as np
 f = h5py.File(')" + d + R"(/m/heart.h5', 'r')
 p = f['mesh/points'][:]; t = f['mesh/tets'][:]
-z = f['cells/labels'][:]; fib = f['cells/fibres'][:]
-assert z.shape == (t.shape[0],) and fib.shape == (t.shape[0], 3)
+z = f['cells/labels'][:]; fib = f['cells/fibres'][:]; sh = f['cells/sheets'][:]
+assert z.shape == (t.shape[0],) and fib.shape == (t.shape[0], 3) and sh.shape == fib.shape
+assert abs(np.linalg.norm(sh, axis=1) - 1).max() < 1e-6 and abs((sh * fib).sum(axis=1)).max() < 1e-6
 np.savetxt(')" + table.string() + R"(', np.column_stack([p[t].mean(axis=1), z, fib]), fmt='%.6f')
 )");
   ASSERT_EQ(py.status, 0) << py.output;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <set>
 
+#include "aha_volumes.h"
 #include "anatomy/aha.h"
 #include "anatomy/lv_axes.h"
 #include "anatomy/surface_tags.h"
@@ -61,14 +62,6 @@ Mask3 myocardium(const Labels3& L) {
 
 double deg_between(const Vec3& a, const Vec3& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / kPi;
-}
-
-// Volume of the solid ellipsoid (a, a, c) between z1 < z2 (clamped to [-c, c]).
-double ellipsoid_slab(double a, double c, double z1, double z2) {
-  z1 = std::max(z1, -c), z2 = std::min(z2, c);
-  if (z2 <= z1) return 0;
-  const auto F = [&](double z) { return z - z * z * z / (3 * c * c); };
-  return kPi * a * a * (F(z2) - F(z1));
 }
 
 }  // namespace
@@ -206,20 +199,15 @@ TEST(Aha, SegmentVolumesOfAnLvShellMatchTheAnalyticVolumes) {
   const LvAxes ax = compute_lv_axes(mesh.points, s);
   const std::vector<int> seg = aha_segments(mesh, s, ax);
 
-  std::vector<double> vol(18, 0);
-  for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) {
-    const Vec3 p0 = mesh.points.row(mesh.tets(t, 0)), p1 = mesh.points.row(mesh.tets(t, 1)),
-               p2 = mesh.points.row(mesh.tets(t, 2)), p3 = mesh.points.row(mesh.tets(t, 3));
-    vol[seg[t]] += (p1 - p0).cross(p2 - p0).dot(p3 - p0) / 6;
-  }
+  const std::vector<double> vol = test::segment_volumes(mesh, seg);
   EXPECT_EQ(vol[0], 0.0);  // no RV: every tet is LV
   // Analytic levels: base at z = 15, endocardial apex at z = -45, thirds of 60 mm.
   const double zb = shape.base_z, za = -shape.c_endo, third = (zb - za) / 3;
   auto shell = [&](double z1, double z2) {
-    return ellipsoid_slab(shape.a_epi, shape.c_epi, z1, z2) - ellipsoid_slab(shape.a_endo, shape.c_endo, z1, z2);
+    return test::ellipsoid_slab(shape.a_epi, shape.c_epi, z1, z2) - test::ellipsoid_slab(shape.a_endo, shape.c_endo, z1, z2);
   };
   const double basal = shell(zb - third, zb), mid = shell(zb - 2 * third, zb - third),
-               apical = shell(za, zb - 2 * third), cap = ellipsoid_slab(shape.a_epi, shape.c_epi, -shape.c_epi, za);
+               apical = shell(za, zb - 2 * third), cap = test::ellipsoid_slab(shape.a_epi, shape.c_epi, -shape.c_epi, za);
   for (int k = 1; k <= 6; ++k) EXPECT_NEAR(vol[k], basal / 6, 0.04 * basal / 6) << "segment " << k;
   for (int k = 7; k <= 12; ++k) EXPECT_NEAR(vol[k], mid / 6, 0.04 * mid / 6) << "segment " << k;
   for (int k = 13; k <= 16; ++k) EXPECT_NEAR(vol[k], apical / 4, 0.05 * apical / 4) << "segment " << k;
