@@ -13,6 +13,7 @@
 
 #include "phantom/phantom.h"
 #include "surface/tri_mesh.h"
+#include "surface/triangle_distance.h"
 
 namespace proheart {
 
@@ -46,24 +47,6 @@ TriMesh merge_identical_vertices(const TriMesh& m);
 TriMesh phantom_cavity_surface(const PhantomSurfaces& s, bool rv);
 /// The closed myocardium boundary lv_endo + rv_endo + epi + base (vertices merged).
 TriMesh phantom_myocardium_surface(const PhantomSurfaces& s);
-
-/// Distance (mm) from points to a set of triangles, exact for the triangles (closest point on
-/// each triangle), accelerated by a uniform bucket grid. Built once, queried many times; const
-/// queries are thread-safe.
-class TriangleDistance {
- public:
-  /// `mesh`: the triangles (non-empty). `cell_mm`: bucket size; 0 chooses one from the extent.
-  explicit TriangleDistance(const TriMesh& mesh, double cell_mm = 0);
-  /// Unsigned distance from q (mm) to the nearest triangle; `closest` receives the closest point.
-  double distance(const Vec3& q, Vec3* closest = nullptr) const;
-
- private:
-  TriMesh mesh_;
-  Vec3 origin_;
-  double cell_ = 1;
-  Vec3i dims_;
-  std::vector<std::uint32_t> start_, items_;
-};
 
 /// Distance from world points to the exact myocardium boundary (lv_endo, rv_endo, epi, base) at
 /// time t: a TriangleDistance over the surfaces meshed at `edge_mm` (default 0.5 mm: chord error
