@@ -15,11 +15,11 @@
 
 #include <array>
 #include <cmath>
-#include <unordered_map>
 #include <vector>
 
 #include "core/error.h"
 #include "core/log.h"
+#include "tetmesh/mesh_3_internal.h"
 
 namespace proheart {
 namespace {
@@ -57,8 +57,6 @@ class Domain : public Base_domain {
 using Tr = CGAL::Mesh_triangulation_3<Domain, CGAL::Default, CGAL::Sequential_tag>::type;
 using C3t3 = CGAL::Mesh_complex_3_in_triangulation_3<Tr>;
 using Criteria = CGAL::Mesh_criteria_3<Tr>;
-using Facet_criteria = Criteria::Facet_criteria;
-using Cell_criteria = Criteria::Cell_criteria;
 
 Mesh to_checked_mesh(const TriMesh& s) {
   PROHEART_REQUIRE(s.face_count() > 0, "", "surface", "the surface has no faces");
@@ -181,38 +179,8 @@ TetMesh tetrahedralize_surface(const TriMesh& closed_surface, const TetCriteria&
   CGAL::get_default_random() = CGAL::Random(static_cast<unsigned>(criteria.seed));
   CGAL::Random rng(static_cast<unsigned>(criteria.seed));
   const Domain domain(m, seed_segments(m), &rng);
-  const Criteria mesh_criteria(Facet_criteria(criteria.facet_angle_deg, facet_size, facet_distance),
-                               Cell_criteria(criteria.cell_radius_edge_ratio, cell_size));
-  C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, mesh_criteria, CGAL::parameters::no_perturb(),
-                                      CGAL::parameters::no_exude());
-  // Perturbation and exudation as make_mesh_3 would run them, but bounded by a sliver angle
-  // instead of a time, so that the result does not depend on the machine's speed.
-  if (criteria.perturb)
-    CGAL::perturb_mesh_3(c3t3, domain, CGAL::parameters::time_limit = 0,
-                         CGAL::parameters::sliver_bound = 12.0);
-  if (criteria.exude)
-    CGAL::exude_mesh_3(c3t3, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 0);
-
-  const Tr& tr = c3t3.triangulation();
-  const auto point = tr.geom_traits().construct_point_3_object();
-  std::unordered_map<Tr::Vertex_handle, int> index;
-  std::vector<Vec3> pts;
-  Tetrahedra tets(static_cast<Eigen::Index>(c3t3.number_of_cells_in_complex()), 4);
-  Eigen::Index t = 0;
-  for (auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c, ++t)
-    for (int i = 0; i < 4; ++i) {
-      const auto v = c->vertex(i);
-      auto [it, inserted] = index.try_emplace(v, static_cast<int>(pts.size()));
-      if (inserted) {
-        const auto& p = point(tr.point(v));
-        pts.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
-      }
-      tets(t, i) = it->second;
-    }
-  PROHEART_REQUIRE(t > 0, "", "criteria", "Mesh_3 produced no tetrahedron: sizes too large for the surface?");
-  Points P(static_cast<Eigen::Index>(pts.size()), 3);
-  for (std::size_t i = 0; i < pts.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
-  return compact_and_orient(P, tets);
+  const C3t3 c3t3 = detail::mesh_3<C3t3, Domain, Criteria>(domain, criteria, facet_size, facet_distance, cell_size);
+  return detail::extract_tets(c3t3, "surface");
 }
 
 }  // namespace proheart

@@ -14,11 +14,11 @@
 #include <cmath>
 #include <functional>
 #include <set>
-#include <unordered_map>
 #include <vector>
 
 #include "core/error.h"
 #include "core/log.h"
+#include "tetmesh/mesh_3_internal.h"
 #include "tetmesh/tetrahedralize.h"
 
 namespace proheart {
@@ -29,8 +29,6 @@ using Domain = CGAL::Labeled_mesh_domain_3<K>;
 using Tr = CGAL::Mesh_triangulation_3<Domain, CGAL::Default, CGAL::Sequential_tag>::type;
 using C3t3 = CGAL::Mesh_complex_3_in_triangulation_3<Tr>;
 using Criteria = CGAL::Mesh_criteria_3<Tr>;
-using Facet_criteria = Criteria::Facet_criteria;
-using Cell_criteria = Criteria::Cell_criteria;
 
 }  // namespace
 
@@ -83,42 +81,8 @@ TetMesh tetrahedralize_labels(const Labels3& labels, const std::vector<int>& kee
   const Domain domain(std::function<int(const K::Point_3&)>(label_at),
                       K::Iso_cuboid_3(box.lo.x(), box.lo.y(), box.lo.z(), box.hi.x(), box.hi.y(), box.hi.z()),
                       1e-6, CGAL::Null_subdomain_index(), &rng);
-  const Criteria mesh_criteria(Facet_criteria(criteria.facet_angle_deg, facet_size, facet_distance),
-                               Cell_criteria(criteria.cell_radius_edge_ratio, cell_size));
-  C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, mesh_criteria, CGAL::parameters::no_perturb(),
-                                      CGAL::parameters::no_exude());
-  if (criteria.perturb)
-    CGAL::perturb_mesh_3(c3t3, domain, CGAL::parameters::time_limit = 0,
-                         CGAL::parameters::sliver_bound = 12.0);
-  if (criteria.exude)
-    CGAL::exude_mesh_3(c3t3, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 0);
-
-  const Tr& tr = c3t3.triangulation();
-  const auto point = tr.geom_traits().construct_point_3_object();
-  std::unordered_map<Tr::Vertex_handle, int> index;
-  std::vector<Vec3> pts;
-  const auto n = static_cast<Eigen::Index>(c3t3.number_of_cells_in_complex());
-  Tetrahedra tets(n, 4);
-  std::vector<int> sub;
-  sub.reserve(static_cast<std::size_t>(n));
-  Eigen::Index t = 0;
-  for (auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c, ++t) {
-    for (int i = 0; i < 4; ++i) {
-      const auto v = c->vertex(i);
-      auto [it, inserted] = index.try_emplace(v, static_cast<int>(pts.size()));
-      if (inserted) {
-        const auto& p = point(tr.point(v));
-        pts.emplace_back(p.x(), p.y(), p.z());
-      }
-      tets(t, i) = it->second;
-    }
-    sub.push_back(static_cast<int>(c3t3.subdomain_index(c)));
-  }
-  PROHEART_REQUIRE(t > 0, "", "criteria", "Mesh_3 produced no tetrahedron: sizes too large for the labels?");
-  Points P(static_cast<Eigen::Index>(pts.size()), 3);
-  for (std::size_t i = 0; i < pts.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
-  if (cell_labels) *cell_labels = std::move(sub);
-  return compact_and_orient(P, tets);
+  const C3t3 c3t3 = detail::mesh_3<C3t3, Domain, Criteria>(domain, criteria, facet_size, facet_distance, cell_size);
+  return detail::extract_tets(c3t3, "labels", cell_labels);
 }
 
 }  // namespace proheart

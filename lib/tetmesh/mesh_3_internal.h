@@ -1,0 +1,69 @@
+#pragma once
+// Internal to the two CGAL Mesh_3 translation units (tetrahedralize.cpp: polyhedral domain,
+// tetrahedralize_labels.cpp: labelled-image domain): the steps they share once the domain is
+// built. Include only after the CGAL headers of Mesh_3. Not a public API.
+
+#include <CGAL/make_mesh_3.h>
+
+#include <unordered_map>
+#include <vector>
+
+#include "core/error.h"
+#include "core/types.h"
+#include "tetmesh/tetrahedralize.h"
+
+namespace proheart::detail {
+
+/// make_mesh_3 on `domain` with the criteria, then perturbation and exudation as make_mesh_3
+/// would run them but bounded by a sliver angle instead of a time, so that the result does not
+/// depend on the machine's speed.
+template <class C3t3, class Domain, class Criteria>
+C3t3 mesh_3(const Domain& domain, const TetCriteria& criteria, double facet_size, double facet_distance,
+            double cell_size) {
+  using Facet_criteria = typename Criteria::Facet_criteria;
+  using Cell_criteria = typename Criteria::Cell_criteria;
+  const Criteria mesh_criteria(Facet_criteria(criteria.facet_angle_deg, facet_size, facet_distance),
+                               Cell_criteria(criteria.cell_radius_edge_ratio, cell_size));
+  C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, mesh_criteria, CGAL::parameters::no_perturb(),
+                                      CGAL::parameters::no_exude());
+  if (criteria.perturb)
+    CGAL::perturb_mesh_3(c3t3, domain, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 12.0);
+  if (criteria.exude) CGAL::exude_mesh_3(c3t3, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 0);
+  return c3t3;
+}
+
+/// The complex's cells as a TetMesh (compacted, positively oriented), with each cell's
+/// subdomain index in `subdomains` if not null. `what` names the input in the error raised when
+/// Mesh_3 produced no cell.
+template <class C3t3>
+TetMesh extract_tets(const C3t3& c3t3, const char* what, std::vector<int>* subdomains = nullptr) {
+  using Tr = typename C3t3::Triangulation;
+  const Tr& tr = c3t3.triangulation();
+  const auto point = tr.geom_traits().construct_point_3_object();
+  std::unordered_map<typename Tr::Vertex_handle, int> index;
+  std::vector<Vec3> pts;
+  const auto n = static_cast<Eigen::Index>(c3t3.number_of_cells_in_complex());
+  Tetrahedra tets(n, 4);
+  std::vector<int> sub;
+  sub.reserve(static_cast<std::size_t>(n));
+  Eigen::Index t = 0;
+  for (auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c, ++t) {
+    for (int i = 0; i < 4; ++i) {
+      const auto v = c->vertex(i);
+      auto [it, inserted] = index.try_emplace(v, static_cast<int>(pts.size()));
+      if (inserted) {
+        const auto& p = point(tr.point(v));
+        pts.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
+      }
+      tets(t, i) = it->second;
+    }
+    sub.push_back(static_cast<int>(c3t3.subdomain_index(c)));
+  }
+  PROHEART_REQUIRE(t > 0, "", "criteria", "Mesh_3 produced no tetrahedron: sizes too large for the " << what << "?");
+  Points P(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
+  if (subdomains) *subdomains = std::move(sub);
+  return compact_and_orient(P, tets);
+}
+
+}  // namespace proheart::detail
