@@ -13,6 +13,7 @@
 #include "core/hdf5.h"
 #include "core/log.h"
 #include "io/xdmf.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -22,33 +23,15 @@ namespace fs = std::filesystem;
 
 // An n×n×n grid of cubes (edge h mm) split into 6 positive tets each, with labels, AHA,
 // unit fibres (zero on one tet), sheets and two surfaces.
+using test::expect_input_error;
+using test::write_txt;
+
 HeartModel sample_model(int n = 3, double h = 4.0) {
   HeartModel hm;
-  TetMesh& m = hm.mesh;
-  const int q = n + 1;
-  m.points.resize(q * q * q, 3);
-  auto id = [q](int i, int j, int k) { return i + q * (j + q * k); };
-  for (int k = 0; k < q; ++k)
-    for (int j = 0; j < q; ++j)
-      for (int i = 0; i < q; ++i) m.points.row(id(i, j, k)) << i * h - 7.5, j * h + 0.2 * k, k * h * 1.1;
-  static const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-  m.tets.resize(6 * n * n * n, 4);
-  int t = 0;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        for (const auto& p : perms) {
-          int c[3] = {i, j, k};
-          int v[4];
-          v[0] = id(c[0], c[1], c[2]);
-          for (int s = 0; s < 3; ++s) {
-            ++c[p[s]];
-            v[s + 1] = id(c[0], c[1], c[2]);
-          }
-          const Vec3 a = m.points.row(v[0]), b = m.points.row(v[1]), cc = m.points.row(v[2]), d = m.points.row(v[3]);
-          if ((b - a).cross(cc - a).dot(d - a) < 0) std::swap(v[2], v[3]);
-          m.tets.row(t++) << v[0], v[1], v[2], v[3];
-        }
+  hm.mesh = test::kuhn_grid(Vec3i::Constant(n), [h](int i, int j, int k) {
+    return Vec3(i * h - 7.5, j * h + 0.2 * k, k * h * 1.1);
+  });
+  const TetMesh& m = hm.mesh;
   const Eigen::Index M = m.tets.rows();
   hm.labels.resize(M);
   hm.aha.resize(M);
@@ -70,27 +53,7 @@ HeartModel sample_model(int n = 3, double h = 4.0) {
   return hm;
 }
 
-template <class M>
-void write_txt(const fs::path& p, const M& m) {
-  std::FILE* f = std::fopen(p.c_str(), "w");
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    for (Eigen::Index j = 0; j < m.cols(); ++j) std::fprintf(f, "%.17g ", static_cast<double>(m(i, j)));
-    std::fprintf(f, "\n");
-  }
-  std::fclose(f);
-}
 
-template <class F>
-void expect_input_error(F&& f, const fs::path& file, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError for " << file << " (" << needle << ")";
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find(file.string()), std::string::npos) << w;
-    EXPECT_NE(w.find(needle), std::string::npos) << "want '" << needle << "' in: " << w;
-  }
-}
 
 TEST(HeartModelIo, RoundTrip) {
   const HeartModel hm = sample_model();

@@ -10,10 +10,13 @@
 
 #include "core/error.h"
 #include "io/xdmf.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 
 namespace proheart {
 namespace {
+
+using test::expect_input_error;
 
 namespace fs = std::filesystem;
 
@@ -56,17 +59,6 @@ TimeStep make_step(const TetMesh& m, int k) {
   return s;
 }
 
-template <class F>
-void expect_input_error(F&& f, const fs::path& file, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError for " << file << " (" << needle << ")";
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find(file.string()), std::string::npos) << w;
-    EXPECT_NE(w.find(needle), std::string::npos) << "want '" << needle << "' in: " << w;
-  }
-}
 
 TEST(TimeSeries, StreamingWriterAndReader) {
   const TetMesh m = cube(10.0);

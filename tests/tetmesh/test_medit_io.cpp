@@ -11,6 +11,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -18,56 +19,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
+using test::expect_input_error;
+using test::write_txt;
+
 // Two cubes side by side (12 points), each split into 6 positive tets; refs 1 and 2.
 TetMesh two_cubes(std::vector<int>* refs) {
-  TetMesh m;
-  m.points.resize(12, 3);
-  int n = 0;
-  for (int k = 0; k < 2; ++k)
-    for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 3; ++i) m.points.row(n++) << 1.5 * i, 1.25 * j + 0.01 * i, 0.75 * k;
-  auto id = [](int i, int j, int k) { return i + 3 * (j + 2 * k); };
-  static const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-  m.tets.resize(12, 4);
-  int t = 0;
-  for (int cube = 0; cube < 2; ++cube)
-    for (const auto& p : perms) {
-      int c[3] = {cube, 0, 0};
-      int v[4];
-      v[0] = id(c[0], c[1], c[2]);
-      for (int s = 0; s < 3; ++s) {
-        ++c[p[s]];
-        v[s + 1] = id(c[0], c[1], c[2]);
-      }
-      const Vec3 a = m.points.row(v[0]), b = m.points.row(v[1]), cc = m.points.row(v[2]), d = m.points.row(v[3]);
-      if ((b - a).cross(cc - a).dot(d - a) < 0) std::swap(v[2], v[3]);
-      m.tets.row(t++) << v[0], v[1], v[2], v[3];
-      refs->push_back(cube + 1);
-    }
+  TetMesh m = test::kuhn_grid(Vec3i(2, 1, 1), [](int i, int j, int k) { return Vec3(1.5 * i, 1.25 * j + 0.01 * i, 0.75 * k); });
+  for (Eigen::Index t = 0; t < m.tet_count(); ++t) refs->push_back(static_cast<int>(t / 6) + 1);  // cube 1, cube 2
   return m;
 }
 
-template <class M>
-void write_txt(const fs::path& p, const M& m) {
-  std::FILE* f = std::fopen(p.c_str(), "w");
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    for (Eigen::Index j = 0; j < m.cols(); ++j) std::fprintf(f, "%.17g ", static_cast<double>(m(i, j)));
-    std::fprintf(f, "\n");
-  }
-  std::fclose(f);
-}
 
-template <class F>
-void expect_input_error(F&& f, const fs::path& file, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError for " << file << " (" << needle << ")";
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find(file.string()), std::string::npos) << w;
-    EXPECT_NE(w.find(needle), std::string::npos) << "want '" << needle << "' in: " << w;
-  }
-}
 
 TEST(MeditIo, ReadsWhatMeshioWritesAndMeshioReadsOurs) {
   std::vector<int> refs;
