@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "io/plot.h"
 
 namespace proheart {
@@ -23,20 +24,6 @@ void write_text(const std::string& text, const fs::path& path) {
     PROHEART_REQUIRE(f.good(), path.string(), "output", "write failed");
   }
   out.commit();
-}
-
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
 }
 
 std::string fmt(double v, int decimals = 2) {
@@ -99,17 +86,17 @@ void write_csv(const CsvTable& t, const fs::path& path) {
 
 void write_html_report(const HtmlReport& r, const fs::path& path) {
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << html_escape(r.title)
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << xml_escape(r.title)
     << "</title>\n<style>\n"
        "body{font-family:Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}\n"
        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}\n"
        "th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
        "figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555;font-size:0.95em}\n"
        "</style>\n</head>\n<body>\n<h1>"
-    << html_escape(r.title) << "</h1>\n";
+    << xml_escape(r.title) << "</h1>\n";
   if (!r.inputs.empty()) {
     h << "<table>\n";
-    for (const auto& [k, v] : r.inputs) h << "<tr><th>" << html_escape(k) << "</th><td>" << html_escape(v) << "</td></tr>\n";
+    for (const auto& [k, v] : r.inputs) h << "<tr><th>" << xml_escape(k) << "</th><td>" << xml_escape(v) << "</td></tr>\n";
     h << "</table>\n";
   }
   bool truth = false;
@@ -118,31 +105,31 @@ void write_html_report(const HtmlReport& r, const fs::path& path) {
   if (truth) h << "<th>Truth</th><th>Error</th>";
   h << "</tr>\n";
   for (const auto& row : r.rows) {
-    h << "<tr><td>" << html_escape(row.name) << "</td><td class=\"num\">" << html_escape(row.value) << "</td><td>"
-      << html_escape(row.unit) << "</td>";
+    h << "<tr><td>" << xml_escape(row.name) << "</td><td class=\"num\">" << xml_escape(row.value) << "</td><td>"
+      << xml_escape(row.unit) << "</td>";
     if (truth)
-      h << "<td class=\"num\">" << html_escape(row.truth) << "</td><td class=\"num\">" << html_escape(row.error)
+      h << "<td class=\"num\">" << xml_escape(row.truth) << "</td><td class=\"num\">" << xml_escape(row.error)
         << "</td>";
     h << "</tr>\n";
   }
   h << "</table>\n";
   if (!r.conventions.empty()) {
     h << "<h2>Conventions</h2>\n<ul>\n";
-    for (const auto& c : r.conventions) h << "<li>" << html_escape(c) << "</li>\n";
+    for (const auto& c : r.conventions) h << "<li>" << xml_escape(c) << "</li>\n";
     h << "</ul>\n";
   }
   if (!r.figures.empty()) h << "<h2>Figures</h2>\n";
   for (const auto& f : r.figures)
-    h << "<figure><img src=\"" << html_escape(f.file) << "\" alt=\"" << html_escape(f.caption)
-      << "\"><figcaption>" << html_escape(f.caption) << "</figcaption></figure>\n";
+    h << "<figure><img src=\"" << xml_escape(f.file) << "\" alt=\"" << xml_escape(f.caption)
+      << "\"><figcaption>" << xml_escape(f.caption) << "</figcaption></figure>\n";
   if (!r.notes.empty()) {
     h << "<h2>Notes</h2>\n<ul>\n";
-    for (const auto& n : r.notes) h << "<li>" << html_escape(n) << "</li>\n";
+    for (const auto& n : r.notes) h << "<li>" << xml_escape(n) << "</li>\n";
     h << "</ul>\n";
   }
   if (!r.data_files.empty()) {
     h << "<h2>Data</h2>\n<ul>\n";
-    for (const auto& d : r.data_files) h << "<li><a href=\"" << html_escape(d) << "\">" << html_escape(d) << "</a></li>\n";
+    for (const auto& d : r.data_files) h << "<li><a href=\"" << xml_escape(d) << "\">" << xml_escape(d) << "</a></li>\n";
     h << "</ul>\n";
   }
   h << "</body>\n</html>\n";

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/text.h"
 
 namespace proheart {
 
@@ -31,20 +32,6 @@ XdmfDataItem xdmf_item(const h5::File& f, const std::string& h5_file, const std:
 
 namespace {
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
-
 std::string dims_string(const std::vector<std::uint64_t>& d) {
   std::string s;
   for (std::size_t i = 0; i < d.size(); ++i) s += (i ? " " : "") + std::to_string(d[i]);
@@ -53,12 +40,12 @@ std::string dims_string(const std::vector<std::uint64_t>& d) {
 
 void data_item(std::ostringstream& o, const XdmfDataItem& d, const std::string& indent) {
   o << indent << "<DataItem Dimensions=\"" << dims_string(d.dims) << "\" NumberType=\"" << d.number_type
-    << "\" Precision=\"" << d.precision << "\" Format=\"HDF\">" << esc(d.h5_file) << ":" << esc(d.dataset)
+    << "\" Precision=\"" << d.precision << "\" Format=\"HDF\">" << xml_escape(d.h5_file) << ":" << xml_escape(d.dataset)
     << "</DataItem>\n";
 }
 
 void grid(std::ostringstream& o, const XdmfGrid& g, const std::string& in) {
-  o << in << "<Grid Name=\"" << esc(g.name) << "\" GridType=\"Uniform\">\n";
+  o << in << "<Grid Name=\"" << xml_escape(g.name) << "\" GridType=\"Uniform\">\n";
   if (g.time_ms) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.17g", *g.time_ms);
@@ -73,7 +60,7 @@ void grid(std::ostringstream& o, const XdmfGrid& g, const std::string& in) {
   data_item(o, g.points, in + "    ");
   o << in << "  </Geometry>\n";
   for (const auto& a : g.attributes) {
-    o << in << "  <Attribute Name=\"" << esc(a.name) << "\" AttributeType=\"" << a.type << "\" Center=\"" << a.center
+    o << in << "  <Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\"" << a.type << "\" Center=\"" << a.center
       << "\">\n";
     data_item(o, a.data, in + "    ");
     o << in << "  </Attribute>\n";
@@ -88,7 +75,7 @@ std::string xdmf_document(const std::vector<XdmfGrid>& grids, bool temporal, con
   std::ostringstream o;
   o << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n";
   if (temporal) {
-    o << "    <Grid Name=\"" << esc(collection_name) << "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    o << "    <Grid Name=\"" << xml_escape(collection_name) << "\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (const auto& g : grids) grid(o, g, "      ");
     o << "    </Grid>\n";
   } else {

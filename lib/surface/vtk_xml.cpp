@@ -15,6 +15,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "core/log.h"
 
 namespace proheart {
@@ -631,21 +632,6 @@ struct OutArray {
 template <class T>
 std::string to_bytes(const T* v, std::size_t n) {
   return std::string(reinterpret_cast<const char*>(v), n * sizeof(T));
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string o;
-  for (char ch : s) {
-    switch (ch) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      case '\'': o += "&apos;"; break;
-      default: o += ch;
-    }
-  }
-  return o;
 }
 
 OutArray field_array(const std::string& path, const std::string& section, const std::string& name,
