@@ -5,6 +5,7 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_filter.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
@@ -95,30 +96,47 @@ DecimateResult decimate(const TriMesh& surface, const DecimateParams& p) {
                    "must be >= 0 (mm), got " << p.target_edge_mm);
   PROHEART_REQUIRE(!(p.target_faces > 0 && p.target_edge_mm > 0), "", "target_faces",
                    "give either a target face count or a target edge length, not both");
-  Mesh m = to_mesh(surface, "input surface");
-
+  const Mesh input = to_mesh(surface, "input surface");
   long target = p.target_faces;
   if (p.target_edge_mm > 0)
     target = std::lround(area(surface) / (std::sqrt(3.0) / 4.0 * p.target_edge_mm * p.target_edge_mm));
-  const long faces = static_cast<long>(m.number_of_faces());
+  const long faces = static_cast<long>(input.number_of_faces());
   if (target <= 0 || target >= faces) {
     if (target > faces) PROHEART_INFO("decimate: target " << target << " faces >= input " << faces << ", surface unchanged");
     return DecimateResult{surface, 0.0, 0.0};
   }
-  // A closed triangle surface has E = 3F/2; stop once E < 3F_target/2 + 1, i.e. F <= target.
-  SMS::Count_stop_predicate<Mesh> stop(static_cast<std::size_t>(3 * target / 2 + 1));
-  SMS::Bounded_normal_change_filter<> filter;
-  if (p.garland_heckbert) {
-    SMS::GarlandHeckbert_plane_policies<Mesh, K> gh(m);
-    SMS::edge_collapse(m, stop,
-                       CGAL::parameters::get_cost(gh.get_cost()).get_placement(gh.get_placement()).filter(filter));
-  } else {
-    SMS::edge_collapse(m, stop,
-                       CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Mesh>())
-                           .get_placement(SMS::LindstromTurk_placement<Mesh>())
-                           .filter(filter));
+  // Edge collapse keeps the topology but can make thin walls pass through each other. Then
+  // the collapse is redone from the input to a target 1.5 times larger, up to four times.
+  Mesh m;
+  for (int attempt = 0;; ++attempt) {
+    m = input;
+    // A closed triangle surface has E = 3F/2; stop once E < 3F_target/2 + 1, i.e. F <= target.
+    SMS::Count_stop_predicate<Mesh> stop(static_cast<std::size_t>(3 * target / 2 + 1));
+    SMS::Bounded_normal_change_filter<> filter;
+    if (p.garland_heckbert) {
+      SMS::GarlandHeckbert_plane_policies<Mesh, K> gh(m);
+      SMS::edge_collapse(m, stop,
+                         CGAL::parameters::get_cost(gh.get_cost()).get_placement(gh.get_placement()).filter(filter));
+    } else {
+      SMS::edge_collapse(m, stop,
+                         CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Mesh>())
+                             .get_placement(SMS::LindstromTurk_placement<Mesh>())
+                             .filter(filter));
+    }
+    m.collect_garbage();
+    if (!PMP::does_self_intersect(m)) break;
+    if (attempt == 0 && PMP::does_self_intersect(input)) {
+      PROHEART_WARN("decimate: the input surface intersects itself; so does the decimated one");
+      break;
+    }
+    PROHEART_REQUIRE(attempt < 4, "", "target_faces",
+                     "decimating to " << target << " faces still makes the surface intersect itself; "
+                                         "ask for more faces (or none: no decimation)");
+    const long next = std::min(faces, target * 3 / 2);
+    PROHEART_WARN("decimate: " << target << " faces make the surface intersect itself (thin walls); retrying with "
+                               << next << " faces");
+    target = next;
   }
-  m.collect_garbage();
 
   DecimateResult r;
   r.mesh = to_trimesh(m);

@@ -30,6 +30,9 @@ struct DecimateResult {
 /// to the target of `p`. Collapses that would flip a face normal are refused (CGAL's
 /// Bounded_normal_change_filter), and edge collapse keeps the topology (link condition), so the
 /// result has the genus and components of the input; this is checked again on the output.
+/// Collapses can still make thin walls pass through each other: a self-intersecting result is
+/// redone from the input with a target 1.5 times larger (a warning says so), up to four times,
+/// then InputError (field "target_faces").
 /// Throws InputError (field "surface") if the input is not closed, not manifold or not
 /// consistently oriented, and (field "target_faces" / "target_edge_mm") for negative targets or
 /// both targets set. A target above the input's face count returns the input unchanged.

@@ -170,6 +170,24 @@ print(len(T), int(det.min() > 0), det.sum() / 6, len(x.cells_dict['tetra']), q['
   EXPECT_GT(rmin, 5.0);
 }
 
+TEST(MeshFromImage, DecimationNeverLeavesThinWallsIntersecting) {
+  // A large phantom heart, tilted (from scripts/bench/bench_atlas.py's third case): decimated
+  // to 8000 faces in one go, its 4.8 mm RV wall once came out self-intersecting and CGAL's
+  // tetrahedra refused it. The decimation now redoes itself with more faces instead.
+  const auto dir = test::temp_dir();
+  std::ofstream(dir / "params.json")
+      << R"({"lv_endo_radius_mm": 30.0, "lv_endo_half_length_mm": 60.0, "lv_wall_mm": 10.8, "lv_apex_wall_mm": 10.8,
+"base_height_mm": 21.6, "rv_center_x_mm": 24.0, "rv_center_z_mm": 12.0, "rv_radius_x_mm": 39.6,
+"rv_radius_y_mm": 64.8, "rv_half_length_mm": 56.4, "rv_wall_mm": 4.8, "center_mm": [-17.049202, 19.762912, -103.30082],
+"long_axis": [-0.384276, -0.4314, -0.816226], "rv_direction": [0.88165, 0.090823, -0.463081]})";
+  auto r = run_tool("make-phantom", "--out " + q(dir / "ph") + " --params " + q(dir / "params.json") +
+                                        " --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_tool("mesh-from-image", q(dir / "ph" / "labels.nii.gz") + " --labels 1 --no-anatomy --out " + q(dir / "m"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "m" / "heart.h5"));
+}
+
 TEST(MeshFromImage, BadInputsExitTwoWithoutOutput) {
   const auto dir = test::temp_dir();
   write_image(shell_labels(), dir / "labels.nii.gz");
