@@ -50,6 +50,7 @@
 #include "ep/sites.h"
 #include "io/heart_model_io.h"
 #include "io/time_series.h"
+#include "tetmesh/quality.h"
 #include "tool_main.h"
 
 using namespace proheart;
@@ -101,14 +102,6 @@ double positive(const json& o, const std::string& key, double def, const std::st
   PROHEART_REQUIRE(std::isfinite(v) && (allow_zero ? v >= 0 : v > 0), file, where + key,
                    "must be " << (allow_zero ? ">= 0" : "> 0") << ", got " << v);
   return v;
-}
-
-double mean_edge_length(const TetMesh& m) {
-  double s = 0;
-  for (Eigen::Index t = 0; t < m.tet_count(); ++t)
-    for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) s += (m.points.row(m.tets(t, a)) - m.points.row(m.tets(t, b))).norm();
-  return s / (6.0 * static_cast<double>(m.tet_count()));
 }
 
 }  // namespace
@@ -300,7 +293,7 @@ int main(int argc, char** argv) {
         built.push_back("d0 from the scene");
       } else if (sc.get<bool>("calibrate", true)) {
         CvCalibrationParams cp;
-        cp.h = mean_edge_length(mesh);
+        cp.h = tet_quality(mesh).mean_edge_mm;
         cp.target_cv_mm_per_ms = cv;
         cp.target_cv_across_mm_per_ms = cv_across;
         cp.ep = mp;

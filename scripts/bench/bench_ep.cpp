@@ -27,18 +27,11 @@
 #include "ep/monodomain.h"
 #include "ep/sites.h"
 #include "io/heart_model_io.h"
+#include "tetmesh/quality.h"
 
 using namespace proheart;
 
 namespace {
-
-double mean_edge_length(const TetMesh& m) {
-  double s = 0;
-  for (Eigen::Index t = 0; t < m.tet_count(); ++t)
-    for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) s += (m.points.row(m.tets(t, a)) - m.points.row(m.tets(t, b))).norm();
-  return s / (6.0 * static_cast<double>(m.tet_count()));
-}
 
 double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
   double mx = 0;
@@ -63,7 +56,7 @@ int main(int argc, char** argv) {
   set_log_level(LogLevel::warn);
   const HeartModel model = read_heart_model(model_path);
   const TetMesh& mesh = model.mesh;
-  const double h = mean_edge_length(mesh);
+  const double h = tet_quality(mesh).mean_edge_mm;
   std::vector<Stimulus> stim;
   for (const auto& s : durrer_sites(mesh, model.surfaces, DurrerSiteParams{}, model_path)) stim.push_back(s.stimulus);
 
