@@ -2,41 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "core/error.h"
 
 namespace proheart {
 namespace {
 
-// The atlas voxel (index) nearest to the continuous index u, or false outside the grid.
-bool nearest_voxel(const Labels3& img, const Vec3& u, Vec3i& ijk) {
-  if (!((u.array() > -1).all() && (u.array() < img.dims().cast<double>().array() + 1).all())) return false;
-  ijk = Vec3i(static_cast<int>(std::lround(u.x())), static_cast<int>(std::lround(u.y())),
-              static_cast<int>(std::lround(u.z())));
-  return img.geometry().inside(ijk);
-}
-
-// The myocardium voxel nearest (Euclidean in index space) to u within `r` voxels (Chebyshev), or 0.
+// The zone of the myocardium voxel nearest to u within `r` voxels, or 0.
 int nearest_zone(const Labels3& img, const Vec3& u, int r) {
-  if (!((u.array() > -r - 1).all() && (u.array() < img.dims().cast<double>().array() + r + 1).all())) return 0;
-  const Vec3i c(static_cast<int>(std::lround(u.x())), static_cast<int>(std::lround(u.y())),
-                static_cast<int>(std::lround(u.z())));
-  int best = 0;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int k = c.z() - r; k <= c.z() + r; ++k)
-    for (int j = c.y() - r; j <= c.y() + r; ++j)
-      for (int i = c.x() - r; i <= c.x() + r; ++i) {
-        if (!img.inside(i, j, k)) continue;
-        const int z = img(i, j, k);
-        if (z <= 0) continue;
-        const double d = (Vec3(i, j, k) - u).squaredNorm();
-        if (d < best_d) {
-          best_d = d;
-          best = z;
-        }
-      }
-  return best;
+  Vec3i v;
+  return nearest_voxel_where(img, u, r, [](std::int32_t z) { return z > 0; }, v) ? img(v.x(), v.y(), v.z()) : 0;
 }
 
 }  // namespace
@@ -87,7 +62,8 @@ AtlasLabelling label_tets_from_atlas(const TetMesh& mesh, const Labels3& zones, 
     E << u[1] - u[0], u[2] - u[0], u[3] - u[0];
     const Vec3 centroid = 0.25 * (u[0] + u[1] + u[2] + u[3]);
     Vec3i centre_ijk;
-    const int centre_zone = nearest_voxel(zones, centroid, centre_ijk) ? zones(centre_ijk.x(), centre_ijk.y(), centre_ijk.z()) : 0;
+    const bool centre_in = nearest_voxel_where(zones, centroid, 0, [](std::int32_t) { return true; }, centre_ijk);
+    const int centre_zone = centre_in ? zones(centre_ijk.x(), centre_ijk.y(), centre_ijk.z()) : 0;
 
     int zone = 0;
     if (std::abs(E.determinant()) > 1e-12) {

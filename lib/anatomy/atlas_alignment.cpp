@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -358,10 +357,9 @@ AtlasAlignment align_atlas_to_mesh(const TetMesh& mesh, const Mask3& atlas_mask,
   for (std::size_t k = 0; k < std::min<std::size_t>(4, coarse.size()); ++k) best_few.push_back(coarse[k].second);
   const AffineMap best_start = screen(best_few, 3000, 15).front().second;
   const int candidates = static_cast<int>(starts.size());
-  AtlasAlignment best;
   AlignParams rigid = params;
   rigid.method = AlignMethod::rigid_scale;
-  best = icp_align(Pm, wm, Pa, wa, best_start, rigid);
+  AtlasAlignment best = icp_align(Pm, wm, Pa, wa, best_start, rigid);
   if (params.method == AlignMethod::affine) {
     const int it = best.iterations;
     best = icp_align(Pm, wm, Pa, wa, best.mesh_to_atlas, params);

@@ -1,7 +1,6 @@
 // Fibres from a vector image (fibres.h: map_vector_fibres, vector_support).
 
 #include <cmath>
-#include <limits>
 
 #include <Eigen/Eigenvalues>
 
@@ -80,25 +79,10 @@ VectorFibres map_vector_fibres(const TetMesh& mesh, const VectorImage3& vectors,
       fibre = es.eigenvectors().col(2);
       coherence_sum += (l[2] - l[1]) / std::max(l.sum(), 1e-300);
       ++out.interpolated;
-    } else if (near_grid) {
-      // The nearest usable voxel within r (Euclidean in index space).
-      const Vec3i cu(static_cast<int>(std::lround(u.x())), static_cast<int>(std::lround(u.y())),
-                     static_cast<int>(std::lround(u.z())));
-      double best = std::numeric_limits<double>::infinity();
-      for (int k = cu.z() - r; k <= cu.z() + r; ++k)
-        for (int j = cu.y() - r; j <= cu.y() + r; ++j)
-          for (int i = cu.x() - r; i <= cu.x() + r; ++i) {
-            if (!vectors.inside(i, j, k) || !usable(vectors(i, j, k))) continue;
-            const double dd = (Vec3(i, j, k) - u).squaredNorm();
-            if (dd < best) {
-              best = dd;
-              fibre = vectors(i, j, k).cast<double>().normalized();
-            }
-          }
-      if (fibre.squaredNorm() > 0) {
-        ++out.nearest;
-        coherence_sum += 1;
-      }
+    } else if (Vec3i v; nearest_voxel_where(vectors, u, r, usable, v)) {
+      fibre = vectors(v.x(), v.y(), v.z()).cast<double>().normalized();
+      ++out.nearest;
+      coherence_sum += 1;
     }
     if (fibre.squaredNorm() == 0) {
       if (missing++ == 0) {

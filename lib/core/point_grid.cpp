@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/grid_rings.h"
 
 namespace proheart {
 
@@ -60,9 +61,8 @@ PointGrid::Hit PointGrid::nearest_within(const Vec3& q, double radius) const {
         gap = std::min({gap, q[a] - (lo[a] - (ring - 1) * cell_), (lo[a] + ring * cell_) - q[a]});
       if (gap > 0 && gap * gap > best2) break;
     }
-    // The cells of this ring only (the shell of the (2 ring + 1)^3 cube), clipped to the grid.
-    auto visit = [&](const Eigen::Vector3i& c) {
-      const std::size_t kk = key(c);
+    for_each_ring_cell(c0, ring, dims_, [&](int x, int y, int z) {
+      const std::size_t kk = key(Eigen::Vector3i(x, y, z));
       for (std::uint32_t n = start_[kk]; n < start_[kk + 1]; ++n) {
         const double d2 = (points_.row(items_[n]).transpose() - q).squaredNorm();
         if (d2 < best2) {
@@ -70,20 +70,7 @@ PointGrid::Hit PointGrid::nearest_within(const Vec3& q, double radius) const {
           best.index = items_[n];
         }
       }
-    };
-    const int z0 = std::max(c0.z() - ring, 0), z1 = std::min(c0.z() + ring, dims_.z() - 1);
-    const int y0 = std::max(c0.y() - ring, 0), y1 = std::min(c0.y() + ring, dims_.y() - 1);
-    const int x0 = std::max(c0.x() - ring, 0), x1 = std::min(c0.x() + ring, dims_.x() - 1);
-    for (int z = z0; z <= z1; ++z)
-      for (int y = y0; y <= y1; ++y) {
-        const bool face = std::abs(z - c0.z()) == ring || std::abs(y - c0.y()) == ring;
-        if (face) {
-          for (int x = x0; x <= x1; ++x) visit(Eigen::Vector3i(x, y, z));
-        } else {
-          if (c0.x() - ring >= 0) visit(Eigen::Vector3i(c0.x() - ring, y, z));
-          if (ring > 0 && c0.x() + ring < dims_.x()) visit(Eigen::Vector3i(c0.x() + ring, y, z));
-        }
-      }
+    });
   }
   if (best.index < 0) return {-1, std::numeric_limits<double>::infinity()};
   best.distance = std::sqrt(best2);

@@ -111,6 +111,29 @@ class Image3 {
   std::vector<T> data_;
 };
 
+/// The voxel nearest (Euclidean, in index units) to the continuous index `u` among those within
+/// Chebyshev distance `r` of the voxel rounded from `u` whose value satisfies `pred`; false if
+/// none (or `u` is farther than r voxels outside the grid).
+template <class T, class Pred>
+bool nearest_voxel_where(const Image3<T>& img, const Vec3& u, int r, Pred&& pred, Vec3i& found) {
+  if (!((u.array() > -r - 1).all() && (u.array() < img.dims().template cast<double>().array() + r + 1).all()))
+    return false;
+  const Vec3i c(static_cast<int>(std::lround(u.x())), static_cast<int>(std::lround(u.y())),
+                static_cast<int>(std::lround(u.z())));
+  double best = -1;
+  for (int k = c.z() - r; k <= c.z() + r; ++k)
+    for (int j = c.y() - r; j <= c.y() + r; ++j)
+      for (int i = c.x() - r; i <= c.x() + r; ++i) {
+        if (!img.inside(i, j, k) || !pred(img(i, j, k))) continue;
+        const double d = (Vec3(i, j, k) - u).squaredNorm();
+        if (best < 0 || d < best) {
+          best = d;
+          found = Vec3i(i, j, k);
+        }
+      }
+  return best >= 0;
+}
+
 using Mask3 = Image3<std::uint8_t>;   ///< binary mask: 0 outside, nonzero inside
 using Labels3 = Image3<std::int32_t>;  ///< label image
 /// A field of 3-vectors (fibre directions from an atlas or DTI): one vector per voxel, its

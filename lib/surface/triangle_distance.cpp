@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/grid_rings.h"
 
 namespace proheart {
 
@@ -120,19 +121,7 @@ double TriangleDistance::distance(const Vec3& q, Vec3* closest) const {
     // least (ring - 1) * cell_ from q (more if q is outside the grid).
     const double lower = std::max(0.0, (ring - 1) * cell_);
     if (ring > 0 && lower > best) break;
-    // The cells of this ring only (the shell of the cube), clipped to the grid.
-    const int z0 = std::max(qc.z() - ring, 0), z1 = std::min(qc.z() + ring, dims_.z() - 1);
-    const int y0 = std::max(qc.y() - ring, 0), y1 = std::min(qc.y() + ring, dims_.y() - 1);
-    const int x0 = std::max(qc.x() - ring, 0), x1 = std::min(qc.x() + ring, dims_.x() - 1);
-    for (int z = z0; z <= z1; ++z)
-      for (int y = y0; y <= y1; ++y) {
-        if (std::abs(z - qc.z()) == ring || std::abs(y - qc.y()) == ring) {
-          for (int x = x0; x <= x1; ++x) visit(x, y, z);
-        } else {
-          if (qc.x() - ring >= 0) visit(qc.x() - ring, y, z);
-          if (ring > 0 && qc.x() + ring < dims_.x()) visit(qc.x() + ring, y, z);
-        }
-      }
+    for_each_ring_cell(qc, ring, dims_, visit);
   }
   if (closest) *closest = best_p;
   return best;

@@ -22,9 +22,7 @@ namespace proheart {
 TEST(AnatomyTools, LabelMeshThenMapFibresOnThePhantom) {
   const auto dir = test::temp_dir();
   const std::string d = dir.string();
-  auto r = test::run_tool("make-phantom", "--out " + d + "/ed --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces -q");
-  ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("mesh-from-image", d + "/ed/labels.nii.gz --labels 1 --no-anatomy --out " + d + "/m -q");
+  auto r = test::mesh_phantom_ed(dir, "1.5 1.5 1.5", "--no-anatomy");
   ASSERT_EQ(r.status, 0) << r.output;
   r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/nofibres.h5");
   EXPECT_EQ(r.status, 2) << r.output;  // no lv_endo/epi yet
@@ -131,9 +129,7 @@ TEST(AnatomyTools, TaggedSurfacesHaveSimpleBoundaryLoopsOnACoarseMesh) {
   // one vertex), which heart-report refuses. h5py checks every surface of the model.
   const auto dir = test::temp_dir();
   const std::string d = dir.string();
-  auto r = test::run_tool("make-phantom", "--out " + d + "/ed --modality labels --static --spacing 2 2 2 --no-surfaces -q");
-  ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("mesh-from-image", d + "/ed/labels.nii.gz --labels 1 --no-fibres --out " + d + "/m -q");
+  const auto r = test::mesh_phantom_ed(dir, "2 2 2", "--no-fibres");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto py = test::run_python(R"(
 import h5py, collections

@@ -15,9 +15,7 @@ namespace proheart {
 TEST(PhantomHeartReport, MeshedPhantomMotionGivesTheTrueEfAndTwist) {
   const auto dir = test::temp_dir();
   const std::string d = dir.string();
-  auto r = test::run_tool("make-phantom", "--out " + d + "/ed --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces -q");
-  ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("mesh-from-image", d + "/ed/labels.nii.gz --labels 1 --no-fibres --out " + d + "/mesh -q");
+  auto r = test::mesh_phantom_ed(dir, "1.5 1.5 1.5", "--no-fibres", "mesh");
   ASSERT_EQ(r.status, 0) << r.output;
   r = test::run_tool("make-phantom", "--out " + d + "/motion --modality labels --frames 12 --spacing 4 4 4 "
                                      "--no-surfaces -q --motion-of " + d + "/mesh/heart.h5");

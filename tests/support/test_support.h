@@ -54,6 +54,18 @@ inline CommandResult run_tool(const std::string& tool, const std::string& args) 
   return run("'" + (tools_dir() / tool).string() + "' " + args);
 }
 
+/// The phantom's static ED label image at `spacing` ("1.5 1.5 1.5", mm) in DIR/ed/labels.nii.gz,
+/// meshed by mesh-from-image with `mesh_args` into DIR/`out`: the result of the first command
+/// that fails, else the mesher's.
+inline CommandResult mesh_phantom_ed(const std::filesystem::path& dir, const std::string& spacing,
+                                     const std::string& mesh_args, const std::string& out = "m") {
+  const std::string d = dir.string();
+  CommandResult r = run_tool("make-phantom", "--out '" + d + "/ed' --modality labels --static --spacing " + spacing +
+                                                 " --no-surfaces -q");
+  if (r.status != 0) return r;
+  return run_tool("mesh-from-image", "'" + d + "/ed/labels.nii.gz' --labels 1 " + mesh_args + " --out '" + d + "/" + out + "' -q");
+}
+
 /// Runs python code with Debian's interpreter (which has the independent readers).
 inline CommandResult run_python(const std::string& code) {
   const auto script = std::filesystem::path(PROHEART_BINARY_DIR) / "test-output" /
