@@ -51,33 +51,36 @@ int main(int argc, char** argv) {
     HeartModel model = read_heart_model(in);
     if (!vectors_path.empty()) {
       const VectorImage3 vectors = read_vector_image(vectors_path);
-      AffineMap mesh_to_image;
-      std::string how = align;
-      const nlohmann::json* stored = nullptr;
-      if (model.metadata.contains("anatomy") && model.metadata["anatomy"].contains("atlas"))
-        stored = &model.metadata["anatomy"]["atlas"]["alignment"]["mesh_to_atlas"];
-      if (align == "atlas" && stored) {
-        mesh_to_image = affine_map_from_json(*stored, in, "/metadata/anatomy/atlas/alignment/mesh_to_atlas");
+      AtlasInput atlas;
+      atlas.vectors = &vectors;
+      atlas.vectors_source = vectors_path;
+      AffineMap stored;
+      std::string how;
+      const nlohmann::json& meta = model.metadata;
+      if (align == "atlas" && meta.contains("anatomy") && meta["anatomy"].contains("atlas")) {
+        stored = affine_map_from_json(meta["anatomy"]["atlas"]["alignment"]["mesh_to_atlas"], in,
+                                      "/metadata/anatomy/atlas/alignment/mesh_to_atlas");
+        atlas.mesh_to_atlas = &stored;
         how = "stored atlas alignment";
       } else {
-        AlignParams ap;
-        ap.method = parse_align_method(align == "atlas" ? "rigid+scale" : align);
-        const AtlasAlignment a = align_atlas_to_mesh(model.mesh, vector_support(vectors), ap, vectors_path);
-        mesh_to_image = a.mesh_to_atlas;
-        how = to_string(ap.method) + " alignment of the vectors' support (RMS " + std::to_string(a.rms_mm) + " mm)";
+        atlas.align.method = parse_align_method(align == "atlas" ? "rigid+scale" : align);
+        how = to_string(atlas.align.method) + " alignment of the vectors' support";
       }
-      const VectorFibres vf = map_vector_fibres(model.mesh, vectors, mesh_to_image, {}, vectors_path);
-      model.fibres = vf.fibres;
-      model.sheets.resize(0, 3);
-      if (model.surfaces.count("lv_endo") && model.surfaces.count("epi"))
-        model.sheets = sheets_for_fibres(model.mesh, model.surfaces, vf.fibres, p);  // LDRB's, orthogonal to f
-      model.metadata["fibres"] = {{"method", "vector image"}, {"file", vectors_path}, {"alignment", how},
-                                  {"tets_interpolated", vf.interpolated}, {"tets_nearest_voxel", vf.nearest},
-                                  {"mean_coherence", vf.mean_coherence}, {"model", in}};
+      Anatomy an;
+      an.surfaces = model.surfaces;  // for the sheets
+      apply_atlas(model.mesh, atlas, an, p);
+      if (!atlas.mesh_to_atlas) how += " (RMS " + std::to_string(an.alignment.rms_mm) + " mm)";
+      model.fibres = an.fibres.fibres;
+      model.sheets = an.fibres.sheets;
+      nlohmann::json fj = an.summary["fibres"];
+      fj["alignment"] = how;
+      fj["mesh_to_atlas"] = an.summary["atlas"]["alignment"]["mesh_to_atlas"];
+      fj["model"] = in;
+      model.metadata["fibres"] = fj;
       write_heart_model(model, out);
-      std::cout << "map-fibres: fibres of " << model.mesh.tet_count() << " tets from " << vectors_path << " ("
-                << how << "; " << vf.interpolated << " interpolated, " << vf.nearest
-                << " from the nearest voxel; mean coherence " << vf.mean_coherence << ") -> " << out << '\n';
+      std::cout << "map-fibres: fibres of " << model.mesh.tet_count() << " tets from " << vectors_path << " (" << how
+                << "; " << fj["tets_interpolated"] << " interpolated, " << fj["tets_nearest_voxel"]
+                << " from the nearest voxel; mean coherence " << fj["mean_coherence"] << ") -> " << out << '\n';
       return 0;
     }
     PROHEART_REQUIRE(model.surfaces.count("lv_endo") && model.surfaces.count("epi"), in, "/surfaces",

@@ -25,14 +25,19 @@ nlohmann::json to_json(const LvAxes& a) {
   return j;
 }
 
-void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an) {
+void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an, const LdrbParams& sheets) {
   if (atlas.empty()) return;
   const bool by_zones = atlas.zones != nullptr;
-  const Mask3 myo = by_zones ? atlas_myocardium(*atlas.zones) : vector_support(*atlas.vectors);
-  const std::string& source = by_zones ? atlas.zones_source : atlas.vectors_source;
-  an.alignment = align_atlas_to_mesh(mesh, myo, atlas.align, source);
+  if (atlas.mesh_to_atlas) {
+    an.alignment = AtlasAlignment{};
+    an.alignment.method = AlignMethod::none;
+    an.alignment.mesh_to_atlas = *atlas.mesh_to_atlas;
+  } else {
+    const Mask3 myo = by_zones ? atlas_myocardium(*atlas.zones) : vector_support(*atlas.vectors);
+    an.alignment = align_atlas_to_mesh(mesh, myo, atlas.align, by_zones ? atlas.zones_source : atlas.vectors_source);
+  }
   nlohmann::json j = {{"alignment", an.alignment.to_json()},
-                      {"aligned", by_zones ? "zones" : "vector support"}};
+                      {"aligned", atlas.mesh_to_atlas ? "given" : (by_zones ? "zones" : "vector support")}};
   if (by_zones) {
     j["zones_file"] = atlas.zones_source;
     const AtlasLabelling lab = label_tets_from_atlas(mesh, *atlas.zones, an.alignment.mesh_to_atlas, atlas.label,
@@ -53,7 +58,7 @@ void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an) {
     an.fibres = FibreField{};
     an.fibres.fibres = vf.fibres;
     if (an.surfaces.count("lv_endo") && an.surfaces.count("epi"))
-      an.fibres.sheets = sheets_for_fibres(mesh, an.surfaces, vf.fibres);
+      an.fibres.sheets = sheets_for_fibres(mesh, an.surfaces, vf.fibres, sheets);
     an.summary["fibres"] = {{"method", "vector image"},
                             {"sheets", an.fibres.sheets.rows() > 0 ? "LDRB sheet orthogonalised to the fibre" : "none"},
                             {"file", atlas.vectors_source},
@@ -93,7 +98,7 @@ Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyP
   }
   AtlasInput used = atlas;
   if (!p.fibres) used.vectors = nullptr;  // no fibres asked: the atlas gives zones only
-  apply_atlas(mesh, used, an);
+  apply_atlas(mesh, used, an, p.ldrb);
   PROHEART_INFO("anatomy: " << surf.dump() << ", LV length " << an.axes.length_mm << " mm");
   return an;
 }

@@ -31,6 +31,7 @@ struct AtlasInput {
   const VectorImage3* vectors = nullptr;  ///< fibre vectors (world components)
   std::string vectors_source = "vectors";
   AlignParams align;                      ///< aligns the zones' myocardium (else the vectors' support)
+  const AffineMap* mesh_to_atlas = nullptr;  ///< a known mesh -> atlas map: used instead of aligning
   AtlasLabelParams label;
   VectorFibreParams vector_fibres;
 
@@ -55,9 +56,11 @@ struct Anatomy {
 Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& params = {},
                       const AtlasInput& atlas = {});
 
-/// The atlas part alone: alignment, zones and vector fibres (those the atlas has), with the
-/// summary under "atlas" and (for vectors) "fibres" in `summary`.
-void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& anatomy);
+/// The atlas part alone: alignment (or atlas.mesh_to_atlas), zones and vector fibres (those the
+/// atlas has; sheets when `anatomy.surfaces` has lv_endo and epi), with the summary under
+/// "atlas" and (for vectors) "fibres" in `anatomy.summary`. `sheets`: the LDRB parameters of the
+/// sheet directions.
+void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& anatomy, const LdrbParams& sheets = {});
 
 /// JSON of the axes (mm, unit vectors), for metadata and reports.
 nlohmann::json to_json(const LvAxes& axes);
