@@ -25,7 +25,10 @@ include(cmake/ProheartModule.cmake)
 # The modules in the order data flows (../shared/DESIGN.md): each may use the ones before it.
 # fem comes before anatomy (DESIGN.md lists it after): the rule-based fibres of lib/anatomy solve
 # Laplace problems with the P1 operators of lib/fem, and fem needs nothing from anatomy.
-set(PROHEART_MODULES core image surface tetmesh fem anatomy ep mechanics analysis segmentation phantom io)
+# analysis comes before mechanics (DESIGN.md lists it after): the cardiac cycle's pressures and
+# isovolumetric constraints act on the cavity volumes of lib/analysis (one implementation for the
+# simulation and the report), and analysis needs nothing from ep or mechanics.
+set(PROHEART_MODULES core image surface tetmesh fem anatomy ep analysis mechanics segmentation phantom io)
 foreach(m IN LISTS PROHEART_MODULES)
   add_subdirectory(lib/${m})
 endforeach()
