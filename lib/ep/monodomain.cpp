@@ -148,6 +148,8 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
   const std::string& src = source_;
   PROHEART_REQUIRE(std::isfinite(st.duration_ms) && st.duration_ms > 0, src, "duration_ms",
                    "must be > 0 ms, got " << st.duration_ms);
+  PROHEART_REQUIRE(st.duration_ms / p_.dt_ms <= kEpMaxSteps, src, "dt_ms",
+                   "duration_ms / dt_ms = " << st.duration_ms / p_.dt_ms << " steps, more than " << kEpMaxSteps);
   PROHEART_REQUIRE(st.save_interval_ms >= 0, src, "save_interval_ms", "must be >= 0 ms");
   for (std::size_t s = 0; s < st.stimuli.size(); ++s) {
     const Stimulus& S = st.stimuli[s];

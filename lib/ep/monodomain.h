@@ -61,6 +61,10 @@ std::string scheme_name(EpScheme s);
 /// Inverse of scheme_name (also accepts "euler", "imex", "splitting"); InputError otherwise.
 EpScheme parse_scheme(const std::string& name, const std::string& source = "scene");
 
+/// Most time steps a run may take (duration_ms / dt_ms): beyond it a run would not end in any
+/// useful time (and the step count overflows a long past ~9e18).
+inline constexpr double kEpMaxSteps = 1e8;
+
 struct MonodomainParams {
   AlievPanfilovParams model;
   ApUnits units;
