@@ -133,6 +133,53 @@ double cavity_volume(const Points& P, const CavityTopology& cavity) {
   return signed_volume(m.V, m.F);
 }
 
+Points cavity_volume_gradient(const Points& P, const CavityTopology& cav, double* volume) {
+  Points G = Points::Zero(P.rows(), 3);
+  const Triangles& F = cav.surface;
+  if (F.rows() == 0) {
+    if (volume) *volume = 0;
+    return G;
+  }
+  const Vec3 o = P.row(F(0, 0)).transpose();  // any origin: the surface is closed by its caps
+  double six = 0;
+  auto tri = [&](const Vec3& a, const Vec3& b, const Vec3& c, Vec3& ga, Vec3& gb, Vec3& gc) {
+    six += a.dot(b.cross(c));
+    ga += b.cross(c) / 6.0;
+    gb += c.cross(a) / 6.0;
+    gc += a.cross(b) / 6.0;
+  };
+  Vec3 ga, gb, gc;
+  for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    for (int k = 0; k < 3; ++k)
+      PROHEART_REQUIRE(F(t, k) >= 0 && F(t, k) < P.rows(), "", "surface",
+                       "vertex index " << F(t, k) << " is out of range (" << P.rows() << " points)");
+    // Endocardium points into the cavity: (a, c, b) points out of it.
+    const int ia = F(t, 0), ib = F(t, 2), ic = F(t, 1);
+    ga.setZero(), gb.setZero(), gc.setZero();
+    tri(P.row(ia).transpose() - o, P.row(ib).transpose() - o, P.row(ic).transpose() - o, ga, gb, gc);
+    G.row(ia) += ga.transpose();
+    G.row(ib) += gb.transpose();
+    G.row(ic) += gc.transpose();
+  }
+  for (const auto& loop : cav.loops) {
+    Vec3 c = Vec3::Zero();
+    for (int v : loop) c += P.row(v).transpose();
+    c /= static_cast<double>(loop.size());
+    Vec3 gcap = Vec3::Zero();
+    for (std::size_t i = 0; i < loop.size(); ++i) {
+      const int ia = loop[i], ib = loop[(i + 1) % loop.size()];
+      ga.setZero(), gb.setZero();
+      tri(P.row(ia).transpose() - o, P.row(ib).transpose() - o, c - o, ga, gb, gcap);
+      G.row(ia) += ga.transpose();
+      G.row(ib) += gb.transpose();
+    }
+    gcap /= static_cast<double>(loop.size());
+    for (int v : loop) G.row(v) += gcap.transpose();
+  }
+  if (volume) *volume = six / 6.0;
+  return G;
+}
+
 SolidMoments solid_moments(const Points& V, const Triangles& F) {
   PROHEART_REQUIRE(V.rows() > 0 && F.rows() > 0, "", "surface", "empty surface");
   const Vec3 o = V.colwise().mean().transpose();

@@ -45,6 +45,14 @@ double signed_volume(const Points& V, const Triangles& F);
 /// convention); negative if the surface is oriented the other way.
 double cavity_volume(const Points& P, const CavityTopology& cavity);
 
+/// Gradient dV/dx (#N by 3, mm^2) of cavity_volume with respect to every point of `P` (#N by
+/// 3, mm), and the volume itself (mm^3) through `volume` if given, in one pass without building
+/// the closed mesh. Each cap centre is the mean of its loop, so its part is shared equally by
+/// the loop's vertices; points outside the surface get zero rows. p * dV/dx are the nodal forces
+/// of a cavity pressure p on the wall (caps included: the valve plane is pushed too), and dV/dx
+/// is the Jacobian of an isovolumetric constraint: the same vector serves both.
+Points cavity_volume_gradient(const Points& P, const CavityTopology& cavity, double* volume = nullptr);
+
 /// Volume moments of the solid bounded by a closed, outward-oriented surface.
 struct SolidMoments {
   double volume = 0;                ///< mm^3

@@ -54,6 +54,14 @@ Eigen::VectorXd SparseSpdSolver::solve(const Eigen::VectorXd& b) const {
   return x;
 }
 
+void SparseSpdSolver::solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const {
+  PROHEART_ASSERT(B.rows() == n_, "right-hand sides of " << B.rows() << " rows, expected " << n_);
+  if (impl_->cholmod)
+    X = impl_->cholmod->solve(B);
+  else
+    X = impl_->ldlt->solve(B);
+}
+
 std::string SparseSpdSolver::backend_name() const {
   return impl_->cholmod ? "cholmod" : "simplicial_ldlt";
 }

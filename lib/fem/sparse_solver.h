@@ -26,6 +26,9 @@ class SparseSpdSolver {
   /// x = A^{-1} b; `b` has n entries. x may alias b.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
+  /// X = A^{-1} B for the n by k right-hand sides B: one pass through the factor for all k
+  /// columns (the triangular solves are memory bound, so k columns cost much less than k solves).
+  void solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const;
 
   /// "cholmod" or "simplicial_ldlt": the backend that factored the matrix.
   std::string backend_name() const;

@@ -1,0 +1,331 @@
+#include "mechanics/cycle.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace proheart {
+
+std::string phase_name(CyclePhase p) {
+  switch (p) {
+    case CyclePhase::filling: return "filling";
+    case CyclePhase::isovolumetric_contraction: return "isovolumetric_contraction";
+    case CyclePhase::ejection: return "ejection";
+    case CyclePhase::isovolumetric_relaxation: return "isovolumetric_relaxation";
+  }
+  return "?";
+}
+
+VentricleCircuit default_rv_circuit() {
+  VentricleCircuit rv;
+  rv.atrial_kPa = 5 * kPaPerMmHg;
+  rv.arterial_kPa = 12 * kPaPerMmHg;
+  rv.resistance_kPa_ms_per_mm3 = 0.1 * kPaPerMmHg;
+  rv.compliance_mm3_per_kPa = 4000.0 / kPaPerMmHg;
+  rv.impedance_kPa_ms_per_mm3 = 0.02 * kPaPerMmHg;
+  return rv;
+}
+
+namespace {
+
+/// One ventricle's state through the beat.
+struct Ventricle {
+  std::string name;
+  VentricleCircuit circuit;
+  CavityTopology topo;
+  CyclePhase phase = CyclePhase::filling;
+  double volume = 0;          ///< at the current configuration (mm^3)
+  Eigen::VectorXd grad;       ///< 3N dV/dx at the current configuration
+  double pressure = 0;        ///< cavity pressure (kPa)
+  double arterial = 0;        ///< Windkessel state p_a (kPa)
+  double held_volume = 0;     ///< target of an isovolumetric phase
+  int coupling = -1;          ///< index in this step's couplings, -1 if the pressure is prescribed
+  double kappa = 0;           ///< Windkessel: 1 / (C/dt + 1/R)
+};
+
+void check_circuit(const VentricleCircuit& c, const std::string& src, const std::string& w) {
+  auto pos = [&](double v, const char* f, bool zero) {
+    PROHEART_REQUIRE(std::isfinite(v) && (zero ? v >= 0 : v > 0), src, w + "." + f,
+                     "must be " << (zero ? ">= 0" : "> 0") << ", got " << v);
+  };
+  pos(c.atrial_kPa, "atrial_kPa", true);
+  pos(c.arterial_kPa, "arterial_kPa", false);
+  PROHEART_REQUIRE(c.arterial_kPa > c.atrial_kPa, src, w + ".arterial_kPa",
+                   "must exceed the atrial pressure (" << c.atrial_kPa << " kPa), got " << c.arterial_kPa);
+  if (c.windkessel) {
+    pos(c.resistance_kPa_ms_per_mm3, "resistance_kPa_ms_per_mm3", false);
+    pos(c.compliance_mm3_per_kPa, "compliance_mm3_per_kPa", false);
+    pos(c.impedance_kPa_ms_per_mm3, "impedance_kPa_ms_per_mm3", true);
+  }
+}
+
+Eigen::VectorXd flat(const Points& G) {
+  Eigen::VectorXd g(3 * G.rows());
+  for (Eigen::Index i = 0; i < G.rows(); ++i)
+    for (int a = 0; a < 3; ++a) g[3 * i + a] = G(i, a);
+  return g;
+}
+
+void measure(Ventricle& v, const Points& P) {
+  v.grad = flat(cavity_volume_gradient(P, v.topo, &v.volume));
+}
+
+}  // namespace
+
+BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, const ContractionParams& contraction,
+                    const DepolarisationIntervals& intervals, const CycleParams& cycle, const BeatSettings& settings,
+                    const std::function<void(const BeatFrame&)>& frame) {
+  PROHEART_ASSERT(heart.mesh, "run_beat without a mesh");
+  const TetMesh& mesh = *heart.mesh;
+  const std::string& src = heart.source;
+  PROHEART_REQUIRE(std::isfinite(settings.duration_ms) && settings.duration_ms > 0, "scene", "duration_ms",
+                   "must be > 0, got " << settings.duration_ms);
+  PROHEART_REQUIRE(std::isfinite(settings.save_interval_ms) && settings.save_interval_ms >= 0, "scene",
+                   "outputs.save_interval_ms", "must be >= 0, got " << settings.save_interval_ms);
+  const double dt = dynamics.dt_ms;
+  const double nsteps_real = std::ceil(settings.duration_ms / dt - 1e-9);
+  PROHEART_REQUIRE(nsteps_real <= 1e7, "scene", "mechanics.dt_ms",
+                   nsteps_real << " steps for " << settings.duration_ms << " ms is too many (at most 1e7)");
+  const long nsteps = static_cast<long>(nsteps_real);
+  auto t_start = std::chrono::steady_clock::now();
+
+  // Ventricles.
+  std::vector<Ventricle> vents;
+  if (settings.cycle) {
+    PROHEART_REQUIRE(heart.surfaces.count("lv_endo") && heart.surfaces.at("lv_endo").rows() > 0, src, "lv_endo",
+                     "a cardiac cycle needs the tagged LV endocardium (label-mesh tags it)");
+    check_circuit(cycle.lv, "scene", "cycle.lv");
+    Ventricle lv;
+    lv.name = "lv";
+    lv.circuit = cycle.lv;
+    lv.topo = cavity_topology(heart.surfaces.at("lv_endo"), "lv_endo");
+    vents.push_back(std::move(lv));
+    if (heart.surfaces.count("rv_endo") && heart.surfaces.at("rv_endo").rows() > 0) {
+      check_circuit(cycle.rv, "scene", "cycle.rv");
+      Ventricle rv;
+      rv.name = "rv";
+      rv.circuit = cycle.rv;
+      rv.topo = cavity_topology(heart.surfaces.at("rv_endo"), "rv_endo");
+      vents.push_back(std::move(rv));
+    }
+    if (cycle.mode == CycleParams::Mode::schedule)
+      for (int k = 1; k < 4; ++k)
+        PROHEART_REQUIRE(cycle.schedule_ms[k] > cycle.schedule_ms[k - 1] && cycle.schedule_ms[0] >= 0, "scene",
+                         "cycle.schedule_ms", "the four phase start times must be >= 0 and increasing");
+  }
+  // Basal springs.
+  DynamicsParams dp = dynamics;
+  if (settings.base_stiffness_kPa_per_mm > 0) {
+    PROHEART_REQUIRE(heart.surfaces.count("base") && heart.surfaces.at("base").rows() > 0, src, "base",
+                     "the basal springs need the tagged base surface (or set mechanics.base_stiffness_kPa_per_mm 0)");
+    dp.spring_stiffness = area_springs(mesh.points, heart.surfaces.at("base"), settings.base_stiffness_kPa_per_mm);
+  }
+  DynamicsStepper stepper(mesh, dp, src);
+  std::optional<Contraction> contr;
+  if (settings.active) contr.emplace(mesh, contraction, intervals, "scene");
+
+  BeatResult R;
+  R.describe = stepper.describe();
+  const Eigen::Index nd = 3 * mesh.point_count();
+  const double total_volume = [&] {
+    double s = 0;
+    for (double v : stepper.geometry().volume) s += v;
+    return s;
+  }();
+  auto record = [&](double t) {
+    R.times_ms.push_back(t);
+    for (const auto& v : vents) {
+      (v.name == "lv" ? R.lv_volume_mm3 : R.rv_volume_mm3).push_back(v.volume);
+      (v.name == "lv" ? R.lv_pressure_kPa : R.rv_pressure_kPa).push_back(v.pressure);
+      (v.name == "lv" ? R.lv_arterial_kPa : R.rv_arterial_kPa).push_back(v.arterial);
+      (v.name == "lv" ? R.lv_phase : R.rv_phase).push_back(v.phase);
+    }
+    double s = 0;
+    if (contr)
+      for (std::size_t t2 = 0; t2 < contr->sigma_kPa().size(); ++t2)
+        s += contr->sigma_kPa()[t2] * stepper.geometry().volume[t2];
+    R.mean_sigma_kPa.push_back(s / total_volume);
+  };
+  double next_save = 0;
+  auto save = [&](double t) {
+    if (!frame || settings.save_interval_ms <= 0 || t + 1e-9 * dt < next_save) return;
+    BeatFrame f;
+    f.time_ms = t;
+    f.displacement = stepper.positions() - mesh.points;
+    f.sigma_kPa = contr ? contr->sigma_kPa() : std::vector<double>(static_cast<std::size_t>(mesh.tet_count()), 0.0);
+    frame(f);
+    while (next_save <= t + 1e-9 * dt) next_save += settings.save_interval_ms;
+  };
+
+  // Start: the equilibrium under the atrial pressures (preload), or rest.
+  Points P = mesh.points;
+  for (auto& v : vents) {
+    measure(v, P);
+    v.pressure = v.circuit.atrial_kPa;
+    v.arterial = v.circuit.arterial_kPa;
+  }
+  Eigen::VectorXd F0 = Eigen::VectorXd::Zero(nd);
+  if (!vents.empty() && cycle.preload) {
+    for (const auto& v : vents) F0 += v.pressure * v.grad;
+    std::vector<double> none;
+    const Eigen::VectorXd U0 = stepper.solve_static(F0, {}, none);
+    stepper.start(0.0, U0, {}, F0);
+    P = stepper.positions();
+    for (auto& v : vents) measure(v, P);
+  }
+  record(0.0);
+  save(0.0);
+  auto transition = [&](Ventricle& v, CyclePhase to, double t) {
+    v.phase = to;
+    if (to == CyclePhase::isovolumetric_contraction || to == CyclePhase::isovolumetric_relaxation)
+      v.held_volume = v.volume;
+    R.transitions.emplace_back(t, v.name + ": " + phase_name(to));
+    PROHEART_DEBUG("mechanics: t = " << t << " ms: " << v.name << " -> " << phase_name(to) << " (V "
+                                     << v.volume / 1000 << " mL, p " << v.pressure / kPaPerMmHg << " mmHg)");
+  };
+  Progress progress("mechanics", static_cast<std::size_t>(nsteps));
+  std::vector<CavityCoupling> couplings;
+  for (long k = 0; k < nsteps; ++k) {
+    const double t0 = stepper.time_ms(), t1 = t0 + dt;
+    if (contr) contr->advance(t0, dt);
+    if (cycle.mode == CycleParams::Mode::schedule)
+      for (auto& v : vents) {
+        int ph = 0;
+        for (int s = 0; s < 4; ++s)
+          if (t1 >= cycle.schedule_ms[static_cast<std::size_t>(s)]) ph = (s + 1) % 4;
+        if (static_cast<int>(v.phase) != ph) transition(v, static_cast<CyclePhase>(ph), t0);
+      }
+    // Loads and couplings of this step.
+    Eigen::VectorXd F = Eigen::VectorXd::Zero(nd);
+    couplings.clear();
+    for (auto& v : vents) {
+      v.coupling = -1;
+      switch (v.phase) {
+        case CyclePhase::filling: F += v.circuit.atrial_kPa * v.grad; break;
+        case CyclePhase::isovolumetric_contraction:
+        case CyclePhase::isovolumetric_relaxation:
+          v.coupling = static_cast<int>(couplings.size());
+          couplings.push_back({v.grad, 0.0, v.held_volume - v.volume});
+          break;
+        case CyclePhase::ejection:
+          if (!v.circuit.windkessel) {
+            F += v.circuit.arterial_kPa * v.grad;
+          } else {
+            const auto& c = v.circuit;
+            v.kappa = 1.0 / (c.compliance_mm3_per_kPa / dt + 1.0 / c.resistance_kPa_ms_per_mm3);
+            const double zk = v.kappa + c.impedance_kPa_ms_per_mm3;
+            v.coupling = static_cast<int>(couplings.size());
+            couplings.push_back({v.grad, dt / zk, v.kappa * c.compliance_mm3_per_kPa * v.arterial / zk});
+          }
+          break;
+      }
+    }
+    const std::vector<double> p = stepper.step(F, contr ? &contr->sigma_kPa() : nullptr, couplings);
+    P = stepper.positions();
+    for (auto& v : vents) {
+      const double v_old = v.volume;
+      if (v.coupling >= 0) {
+        const auto& c = couplings[static_cast<std::size_t>(v.coupling)];
+        v.pressure = p[static_cast<std::size_t>(v.coupling)];
+        if (v.phase == CyclePhase::ejection) {
+          const double q = -(c.d - c.c * v.pressure) / dt;  // outflow of the linearised volume change
+          v.arterial = v.pressure - v.circuit.impedance_kPa_ms_per_mm3 * q;
+        }
+      } else {
+        v.pressure = v.phase == CyclePhase::filling ? v.circuit.atrial_kPa : v.circuit.arterial_kPa;
+      }
+      measure(v, P);
+      if (cycle.mode != CycleParams::Mode::valves) continue;
+      const double flow = (v.volume - v_old) / dt;  // mm^3/ms, > 0 filling
+      const double tol = cycle.flow_tolerance_mm3_per_ms;
+      switch (v.phase) {
+        case CyclePhase::filling:
+          if (flow < -tol) transition(v, CyclePhase::isovolumetric_contraction, t1);
+          break;
+        case CyclePhase::isovolumetric_contraction:
+          if (v.pressure >= v.arterial) transition(v, CyclePhase::ejection, t1);
+          break;
+        case CyclePhase::ejection:
+          if (flow > tol) transition(v, CyclePhase::isovolumetric_relaxation, t1);
+          break;
+        case CyclePhase::isovolumetric_relaxation:
+          if (v.pressure <= v.circuit.atrial_kPa) transition(v, CyclePhase::filling, t1);
+          break;
+      }
+    }
+    record(t1);
+    save(t1);
+    if (settings.progress) progress.update(static_cast<std::size_t>(k + 1));
+    if (settings.stop_after_lv_ejection && !vents.empty() &&
+        vents[0].phase == CyclePhase::isovolumetric_relaxation)
+      break;
+  }
+  if (settings.progress) progress.finish();
+  R.steps = stepper.steps();
+  R.factorisations = stepper.factorisations();
+  auto ef = [](const std::vector<double>& V) {
+    if (V.empty()) return 0.0;
+    const double hi = *std::max_element(V.begin(), V.end()), lo = *std::min_element(V.begin(), V.end());
+    return hi > 0 ? 100.0 * (hi - lo) / hi : 0.0;
+  };
+  R.lv_ef_percent = ef(R.lv_volume_mm3);
+  R.rv_ef_percent = ef(R.rv_volume_mm3);
+  R.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  return R;
+}
+
+double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynamics, ContractionParams contraction,
+                        const DepolarisationIntervals& intervals, const CycleParams& cycle, BeatSettings settings,
+                        double target, double tol, double* ef_reached, int* runs, double sigma_max) {
+  PROHEART_REQUIRE(std::isfinite(target) && target > 0 && target < 100, "scene", "mechanics.target_ef_percent",
+                   "must be in (0, 100) %, got " << target);
+  PROHEART_REQUIRE(settings.cycle && settings.active, "scene", "mechanics.target_ef_percent",
+                   "calibrating sigma0 to an ejection fraction needs an active cardiac cycle");
+  settings.save_interval_ms = 0;
+  settings.progress = false;
+  settings.stop_after_lv_ejection = cycle.mode == CycleParams::Mode::valves;
+  int n = 0;
+  auto ef_of = [&](double s0) {
+    contraction.sigma0_kPa = s0;
+    ++n;
+    const double e = run_beat(heart, dynamics, contraction, intervals, cycle, settings).lv_ef_percent;
+    PROHEART_INFO("calibration: sigma0 " << s0 << " kPa -> LV EF " << e << " %");
+    return e;
+  };
+  // Bracket [lo, hi] with EF(lo) < target < EF(hi), then regula falsi (Illinois) inside it.
+  double lo = 0, ef_lo = 0, hi = std::max(contraction.sigma0_kPa, 1.0), ef_hi = ef_of(hi);
+  while (ef_hi < target) {
+    if (std::abs(ef_hi - target) <= tol) break;
+    lo = hi, ef_lo = ef_hi;
+    hi = std::min(sigma_max, hi * std::clamp(target / std::max(ef_hi, 1.0) * 1.2, 1.3, 4.0));
+    PROHEART_REQUIRE(lo < sigma_max, "scene", "mechanics.target_ef_percent",
+                     "an LV EF of " << target << " % is not reached with sigma0 up to " << sigma_max
+                                    << " kPa (reached " << ef_lo << " %)");
+    ef_hi = ef_of(hi);
+  }
+  double best = hi, ef_best = ef_hi;
+  int side = 0;
+  for (int it = 0; it < 20 && std::abs(ef_best - target) > tol; ++it) {
+    const double s = lo + (target - ef_lo) * (hi - lo) / (ef_hi - ef_lo);
+    const double e = ef_of(s);
+    best = s, ef_best = e;
+    if (e < target) {
+      lo = s, ef_lo = e;
+      if (side == -1) ef_hi = target + (ef_hi - target) / 2;
+      side = -1;
+    } else {
+      hi = s, ef_hi = e;
+      if (side == 1) ef_lo = target - (target - ef_lo) / 2;
+      side = 1;
+    }
+  }
+  if (ef_reached) *ef_reached = ef_best;
+  if (runs) *runs = n;
+  return best;
+}
+
+}  // namespace proheart

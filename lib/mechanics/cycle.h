@@ -1,0 +1,134 @@
+#pragma once
+// A heartbeat of the electromechanical model (Sermesant's thesis, section 4.1): the contraction
+// (mechanics/contraction.h) drives the visco-elastic myocardium (mechanics/dynamics.h) through
+// the four phases of the cardiac cycle, per ventricle:
+//
+//   filling           the atrial pressure on the endocardium (the cavity volume is free)
+//   isovol. contr.    the cavity volume held: its Lagrange multiplier is the cavity pressure
+//   ejection          the arterial pressure: constant, or a Windkessel coupled implicitly
+//   isovol. relax.    the volume held again
+//
+// Valves (mode "valves", the seed's "natural" boundary conditions): filling -> isovolumetric
+// contraction when the flow reverses (the volume starts to fall); -> ejection when the cavity
+// pressure exceeds the arterial pressure; -> isovolumetric relaxation when the flow reverses
+// again (the volume starts to rise); -> filling when the pressure falls below the atrial one.
+// Mode "schedule" (the seed's first version, an ECG-like timing): the phases start at given
+// times. Basal springs (the valve annuli) hold the base; the cavity volumes are those of
+// lib/analysis (endocardium closed at the base by a fan cap), so the report measures the same
+// volumes. Pressures are in kPa (1 mmHg = 0.133322 kPa).
+//
+// Windkessel (per ventricle, optional): 3 elements, characteristic impedance Zc, peripheral
+// resistance R, compliance C; outflow Q = -dV/dt (mm^3/ms), arterial pressure p_a:
+//   C dp_a/dt = Q - p_a / R,   p_cavity = p_a + Zc Q     (Zc = 0: the 2-element model)
+// written backward-Euler over a step, it is one linear equation between the cavity's volume
+// change and its pressure, solved with the step (a CavityCoupling with c > 0): no lag, no
+// step limit from the circulation.
+
+#include <array>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "analysis/cavity_volume.h"
+#include "mechanics/contraction.h"
+#include "mechanics/dynamics.h"
+
+namespace proheart {
+
+constexpr double kPaPerMmHg = 0.133322;
+
+enum class CyclePhase { filling, isovolumetric_contraction, ejection, isovolumetric_relaxation };
+/// "filling", "isovolumetric_contraction", "ejection", "isovolumetric_relaxation".
+std::string phase_name(CyclePhase p);
+
+/// The circulation seen by one ventricle.
+struct VentricleCircuit {
+  double atrial_kPa = 10 * kPaPerMmHg;    ///< filling pressure (kPa): LV 10 mmHg, RV 5 mmHg
+  double arterial_kPa = 80 * kPaPerMmHg;  ///< valve-opening arterial pressure (kPa): LV 80, RV 12 mmHg
+  bool windkessel = true;                 ///< ejection into a Windkessel (else at arterial_kPa)
+  /// Peripheral resistance (kPa ms/mm^3): LV 1.0 mmHg s/mL = 0.133 kPa ms/mm^3, RV a tenth.
+  double resistance_kPa_ms_per_mm3 = 1.0 * kPaPerMmHg;
+  /// Compliance (mm^3/kPa): LV 1.5 mL/mmHg = 11,250 mm^3/kPa, RV 4 mL/mmHg.
+  double compliance_mm3_per_kPa = 1500.0 / kPaPerMmHg;
+  /// Characteristic impedance (kPa ms/mm^3): 0.05 mmHg s/mL; 0 = 2-element Windkessel.
+  double impedance_kPa_ms_per_mm3 = 0.05 * kPaPerMmHg;
+};
+
+VentricleCircuit default_rv_circuit();
+
+struct CycleParams {
+  enum class Mode { valves, schedule } mode = Mode::valves;
+  VentricleCircuit lv;
+  VentricleCircuit rv = default_rv_circuit();
+  /// mode schedule: start times (ms) of isovolumetric contraction, ejection, isovolumetric
+  /// relaxation and filling again, increasing (the same for both ventricles).
+  std::array<double, 4> schedule_ms{10, 60, 330, 420};
+  /// Equilibrium under the atrial pressures before the beat (the model's mesh is then the
+  /// unloaded shape); false: start at rest from the mesh with the pressures applied suddenly.
+  bool preload = true;
+  /// Flow-reversal threshold for the valves (mm^3/ms): dV/dt must pass it to count.
+  double flow_tolerance_mm3_per_ms = 1e-3;
+};
+
+/// What a heartbeat needs of the heart model (plain data: lib/mechanics cannot see lib/io).
+struct HeartGeometry {
+  const TetMesh* mesh = nullptr;
+  /// "lv_endo" (required for a cycle), "rv_endo" (optional), "base" (the basal springs).
+  std::map<std::string, Triangles> surfaces;
+  std::string source = "model";  ///< for messages
+};
+
+struct BeatSettings {
+  double duration_ms = 800;          ///< one heartbeat (ms)
+  double save_interval_ms = 10;      ///< frames (displacement, sigma_c) every interval; 0: none
+  bool cycle = true;                 ///< phases and pressures; false: no pressure, free cavities
+  bool active = true;                ///< contraction on (false: passive mechanics)
+  double base_stiffness_kPa_per_mm = 2.0;  ///< basal springs per unit area of the base (kPa/mm)
+  bool progress = false;
+  /// Stop when the LV enters isovolumetric relaxation (its smallest volume is then known): the
+  /// ejection-fraction calibration runs only that far.
+  bool stop_after_lv_ejection = false;
+};
+
+/// One saved frame of a beat.
+struct BeatFrame {
+  double time_ms = 0;
+  Points displacement;          ///< #N by 3 (mm)
+  std::vector<double> sigma_kPa;  ///< #M active stress (kPa)
+};
+
+/// Per-step record of a beat (index k: the state after step k; entry 0 is the start).
+struct BeatResult {
+  std::vector<double> times_ms;
+  std::vector<double> lv_volume_mm3, rv_volume_mm3;     ///< rv empty without rv_endo
+  std::vector<double> lv_pressure_kPa, rv_pressure_kPa;
+  std::vector<double> lv_arterial_kPa, rv_arterial_kPa; ///< Windkessel state (or the constant)
+  std::vector<CyclePhase> lv_phase, rv_phase;
+  std::vector<double> mean_sigma_kPa;                   ///< volume-weighted mean active stress
+  /// Times (ms) at which each ventricle entered each phase, in order: "lv: ejection" -> ...
+  std::vector<std::pair<double, std::string>> transitions;
+  long steps = 0;
+  int factorisations = 0;
+  double wall_ms = 0;
+  double lv_ef_percent = 0, rv_ef_percent = 0;          ///< (max V - min V) / max V over the beat
+  std::string describe;                                 ///< the stepper's describe()
+};
+
+/// Runs one beat. `frame` (if set) receives each saved frame as it is made (stream it to a
+/// series). Throws InputError for missing surfaces or bad parameters, NumericalError on blow-up.
+BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, const ContractionParams& contraction,
+                    const DepolarisationIntervals& intervals, const CycleParams& cycle, const BeatSettings& settings,
+                    const std::function<void(const BeatFrame&)>& frame = {});
+
+/// sigma0 (kPa) that makes the LV ejection fraction of run_beat equal `target_ef_percent`
+/// within `tol_points`, by a secant search on sigma0 bracketed by bisection (EF rises with
+/// sigma0). `contraction.sigma0_kPa` is the first guess. Returns the calibrated value and the
+/// EF reached (through `ef_reached`); InputError if the target cannot be reached below
+/// `sigma0_max_kPa`.
+double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynamics, ContractionParams contraction,
+                        const DepolarisationIntervals& intervals, const CycleParams& cycle, BeatSettings settings,
+                        double target_ef_percent, double tol_points = 0.5, double* ef_reached = nullptr,
+                        int* runs = nullptr, double sigma0_max_kPa = 2000);
+
+}  // namespace proheart

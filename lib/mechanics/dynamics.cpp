@@ -1,0 +1,286 @@
+#include "mechanics/dynamics.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace proheart {
+
+std::string time_scheme_name(TimeScheme s) { return s == TimeScheme::houbolt ? "houbolt" : "newmark"; }
+
+TimeScheme parse_time_scheme(const std::string& name, const std::string& source) {
+  if (name == "houbolt") return TimeScheme::houbolt;
+  if (name == "newmark") return TimeScheme::newmark;
+  throw InputError(source, "integrator", "expected houbolt or newmark, got \"" + name + "\"");
+}
+
+struct DynamicsStepper::Impl {
+  std::unique_ptr<CorotationalElasticity> corot;
+  std::unique_ptr<SparseSpdSolver> effective;  ///< A for the current dt
+  std::unique_ptr<SparseSpdSolver> statics;    ///< K + S, on first static solve
+  std::unique_ptr<SparseSpdSolver> newmark;    ///< houbolt: Newmark's matrix for a start out of equilibrium
+  int start_steps = 0;                         ///< houbolt: Newmark steps left before Houbolt takes over
+  double a_m = 0, a_c = 0;                     ///< A = (a_m + a_c alpha) M + (1 + a_c beta) K + S
+  Eigen::MatrixXd rhs, sol;                    ///< work: [b, g_1..g_k] and A^-1 of it
+};
+
+namespace {
+
+void check_positive(double v, const std::string& source, const char* field, bool allow_zero) {
+  PROHEART_REQUIRE(std::isfinite(v) && (allow_zero ? v >= 0 : v > 0), source, field,
+                   "must be " << (allow_zero ? ">= 0" : "> 0") << ", got " << v);
+}
+
+/// Solves the k by k Schur system for the pressures and forms U = Y + sum p_j W_j.
+std::vector<double> couple(const std::vector<CavityCoupling>& cs, const Eigen::MatrixXd& X,
+                           const Eigen::VectorXd& Uref, Eigen::VectorXd& U) {
+  const int k = static_cast<int>(cs.size());
+  U = X.col(0);
+  if (k == 0) return {};
+  Eigen::MatrixXd S(k, k);
+  Eigen::VectorXd r(k);
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < k; ++j) S(i, j) = cs[i].g.dot(X.col(1 + j));
+    S(i, i) += cs[i].c;
+    r[i] = cs[i].d - cs[i].g.dot(X.col(0) - Uref);
+  }
+  const Eigen::VectorXd p = S.fullPivLu().solve(r);
+  std::vector<double> out(static_cast<std::size_t>(k));
+  for (int j = 0; j < k; ++j) {
+    U += p[j] * X.col(1 + j);
+    out[static_cast<std::size_t>(j)] = p[j];
+  }
+  return out;
+}
+
+}  // namespace
+
+DynamicsStepper::DynamicsStepper(const TetMesh& mesh, const DynamicsParams& params, const std::string& source)
+    : impl_(std::make_unique<Impl>()), mesh_(&mesh), p_(params), source_(source) {
+  check_positive(p_.density_mg_per_mm3, source, "density_mg_per_mm3", false);
+  check_positive(p_.rayleigh_alpha_per_ms, source, "rayleigh_alpha_per_ms", true);
+  check_positive(p_.rayleigh_beta_ms, source, "rayleigh_beta_ms", true);
+  check_positive(p_.dt_ms, source, "dt_ms", false);
+  const Eigen::Index n = mesh.point_count();
+  PROHEART_REQUIRE(p_.spring_stiffness.size() == 0 || p_.spring_stiffness.size() == n, source,
+                   "spring_stiffness", "expected " << n << " values, got " << p_.spring_stiffness.size());
+  for (Eigen::Index i = 0; i < p_.spring_stiffness.size(); ++i)
+    PROHEART_REQUIRE(std::isfinite(p_.spring_stiffness[i]) && p_.spring_stiffness[i] >= 0, source,
+                     "spring_stiffness[" + std::to_string(i) + "]", "must be >= 0, got " << p_.spring_stiffness[i]);
+  geo_ = p1_geometry(mesh, source);
+  mass_ = proheart::lumped_mass(mesh, geo_) * p_.density_mg_per_mm3;
+  mdiag_.resize(3 * n);
+  S_ = Eigen::VectorXd::Zero(3 * n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      mdiag_[3 * i + a] = mass_[i];
+      if (p_.spring_stiffness.size()) S_[3 * i + a] = p_.spring_stiffness[i];
+    }
+  if (p_.corotational) {
+    impl_->corot = std::make_unique<CorotationalElasticity>(mesh, geo_, p_.elasticity, source);
+    K_ = impl_->corot->rest_stiffness();
+  } else {
+    K_ = elastic_stiffness(mesh, geo_, p_.elasticity, source);
+  }
+  if (p_.scheme == TimeScheme::houbolt) {
+    impl_->a_m = 2.0 / (p_.dt_ms * p_.dt_ms);
+    impl_->a_c = 11.0 / (6.0 * p_.dt_ms);
+  } else {
+    impl_->a_m = 4.0 / (p_.dt_ms * p_.dt_ms);
+    impl_->a_c = 2.0 / p_.dt_ms;
+  }
+  impl_->effective = factor_effective(impl_->a_m, impl_->a_c, time_scheme_name(p_.scheme));
+  PROHEART_INFO("mechanics: factored the " << time_scheme_name(p_.scheme) << " effective matrix (" << 3 * n
+                                           << " dofs, dt " << p_.dt_ms << " ms)");
+  start(0.0);
+}
+
+DynamicsStepper::~DynamicsStepper() = default;
+
+std::unique_ptr<SparseSpdSolver> DynamicsStepper::factor_effective(double a_m, double a_c, const std::string& what) {
+  const Eigen::Index nd = 3 * mesh_->point_count();
+  SparseMatrix A = (1.0 + a_c * p_.rayleigh_beta_ms) * K_;
+  for (Eigen::Index d = 0; d < nd; ++d) A.coeffRef(d, d) += (a_m + a_c * p_.rayleigh_alpha_per_ms) * mdiag_[d] + S_[d];
+  A.makeCompressed();
+  ++factorisations_;
+  return std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic, "the effective matrix of " + what);
+}
+
+Eigen::VectorXd DynamicsStepper::active_forces(const std::vector<double>& sigma) const {
+  Eigen::VectorXd F = Eigen::VectorXd::Zero(3 * mesh_->point_count());
+  PROHEART_REQUIRE(p_.elasticity.fibres.rows() == mesh_->tet_count(), source_, "fibres",
+                   "an active stress needs one fibre per tet");
+  add_active_stress_forces(*mesh_, geo_, p_.elasticity.fibres, sigma, F,
+                           p_.corotational && !rotations_.empty() ? &rotations_ : nullptr);
+  return F;
+}
+
+void DynamicsStepper::start(double t_ms, const Eigen::VectorXd& U0, const Eigen::VectorXd& V0,
+                            const Eigen::VectorXd& F0) {
+  const Eigen::Index nd = 3 * mesh_->point_count();
+  PROHEART_ASSERT(U0.size() == 0 || U0.size() == nd, "U0 of size " << U0.size());
+  PROHEART_ASSERT(V0.size() == 0 || V0.size() == nd, "V0 of size " << V0.size());
+  PROHEART_ASSERT(F0.size() == 0 || F0.size() == nd, "F0 of size " << F0.size());
+  t_ = t_ms;
+  U_ = U0.size() ? U0 : Eigen::VectorXd::Zero(nd);
+  V_ = V0.size() ? V0 : Eigen::VectorXd::Zero(nd);
+  Eigen::VectorXd f = F0.size() ? F0 : Eigen::VectorXd::Zero(nd);
+  // f(U0): internal force (corotational or linear) and springs; C V0 = alpha M V0 + beta K V0.
+  if (impl_->corot) {
+    Eigen::VectorXd fi;
+    impl_->corot->internal_forces(U_, fi, rotations_);
+    f -= fi;
+  } else {
+    f -= K_ * U_;
+  }
+  f -= S_.cwiseProduct(U_) + p_.rayleigh_alpha_per_ms * mdiag_.cwiseProduct(V_) + p_.rayleigh_beta_ms * (K_ * V_);
+  A_ = f.cwiseQuotient(mdiag_);
+  const double dt = p_.dt_ms;
+  // Houbolt is not self-starting. From equilibrium (A0 ~ 0: the cycle's preload, a start at
+  // rest) the Taylor history U_{-k} = U0 - k dt V0 + (k dt)^2/2 A0 is exact; out of equilibrium
+  // (a sudden load, an initial deformation) it is not for steps long against the response, so
+  // the first two steps are taken by Newmark (second order, unconditionally stable), factored
+  // for that once.
+  impl_->start_steps = 0;
+  if (p_.scheme == TimeScheme::houbolt && (0.5 * dt * dt * A_).cwiseAbs().maxCoeff() > 1e-9) {
+    impl_->start_steps = 2;
+    if (!impl_->newmark) {
+      impl_->newmark = factor_effective(4.0 / (dt * dt), 2.0 / dt, "newmark (houbolt's start)");
+      PROHEART_INFO("mechanics: factored Newmark's matrix for Houbolt's start out of equilibrium");
+    }
+  }
+  Um1_ = U_ - dt * V_ + 0.5 * dt * dt * A_;
+  Um2_ = U_ - 2.0 * dt * V_ + 2.0 * dt * dt * A_;
+}
+
+Eigen::VectorXd DynamicsStepper::solve_static(const Eigen::VectorXd& F, const std::vector<CavityCoupling>& couplings,
+                                              std::vector<double>& pressures) {
+  const Eigen::Index nd = 3 * mesh_->point_count();
+  if (!impl_->statics) {
+    SparseMatrix A = K_;
+    for (Eigen::Index d = 0; d < nd; ++d) A.coeffRef(d, d) += S_[d];
+    A.makeCompressed();
+    impl_->statics = std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic,
+                                                       "K + springs (static solve; are the rigid motions held?)");
+    ++factorisations_;
+    PROHEART_INFO("mechanics: factored K + springs for a static solve");
+  }
+  Eigen::MatrixXd B(nd, 1 + static_cast<Eigen::Index>(couplings.size())), X;
+  B.col(0) = F.size() ? F : Eigen::VectorXd::Zero(nd);
+  for (std::size_t j = 0; j < couplings.size(); ++j) B.col(1 + static_cast<Eigen::Index>(j)) = couplings[j].g;
+  impl_->statics->solve(B, X);
+  Eigen::VectorXd U;
+  pressures = couple(couplings, X, Eigen::VectorXd::Zero(nd), U);
+  PROHEART_REQUIRE(U.allFinite(), source_, "", "the static solve gave non-finite displacements");
+  return U;
+}
+
+std::vector<double> DynamicsStepper::step(const Eigen::VectorXd& F, const std::vector<double>* sigma,
+                                          const std::vector<CavityCoupling>& couplings) {
+  const Eigen::Index nd = 3 * mesh_->point_count();
+  const double dt = p_.dt_ms;
+  const double alpha = p_.rayleigh_alpha_per_ms, beta = p_.rayleigh_beta_ms;
+  auto& rhs = impl_->rhs;
+  rhs.resize(nd, 1 + static_cast<Eigen::Index>(couplings.size()));
+  Eigen::VectorXd b = F.size() ? F : Eigen::VectorXd::Zero(nd);
+  PROHEART_ASSERT(b.size() == nd, "load of size " << b.size() << ", expected " << nd);
+  // Corotational: rotations at U_n, and the correction f(U_n) - K U_n moved to the right side.
+  if (impl_->corot) {
+    Eigen::VectorXd fi;
+    impl_->corot->internal_forces(U_, fi, rotations_);
+    b -= fi - K_ * U_;
+  }
+  if (sigma) b += active_forces(*sigma);
+  // Inertia and damping of the history: C w = alpha M w + beta K w.
+  Eigen::VectorXd wm, wc;
+  const bool newmark = p_.scheme == TimeScheme::newmark || impl_->start_steps > 0;
+  const double a_m = newmark ? 4.0 / (dt * dt) : impl_->a_m;
+  if (!newmark) {
+    wm = (5.0 * U_ - 4.0 * Um1_ + Um2_) / (dt * dt);
+    wc = (18.0 * U_ - 9.0 * Um1_ + 2.0 * Um2_) / (6.0 * dt);
+  } else {
+    wm = a_m * U_ + (4.0 / dt) * V_ + A_;
+    wc = (2.0 / dt) * U_ + V_;
+  }
+  b += mdiag_.cwiseProduct(wm + alpha * wc);
+  if (beta > 0) b += beta * (K_ * wc);
+  rhs.col(0) = b;
+  for (std::size_t j = 0; j < couplings.size(); ++j) {
+    PROHEART_ASSERT(couplings[j].g.size() == nd, "coupling gradient of size " << couplings[j].g.size());
+    rhs.col(1 + static_cast<Eigen::Index>(j)) = couplings[j].g;
+  }
+  (impl_->start_steps > 0 ? impl_->newmark : impl_->effective)->solve(rhs, impl_->sol);
+  Eigen::VectorXd U1;
+  std::vector<double> pressures = couple(couplings, impl_->sol, U_, U1);
+  const double t1 = t_ + dt;
+  auto fail = [&](const std::string& what) {
+    std::ostringstream os;
+    os << "mechanics step " << steps_ + 1 << " (t = " << t1 << " ms, dt " << dt << " ms): " << what
+       << "; try a smaller step (dt_ms " << dt / 4 << "), softer loads or a smaller sigma0";
+    throw NumericalError(os.str());
+  };
+  if (!U1.allFinite()) fail("non-finite displacement");
+  for (double p : pressures)
+    if (!std::isfinite(p)) fail("non-finite cavity pressure");
+  double min_ratio = 1;
+  const long inverted = count_inverted_tets(*mesh_, geo_, U1, &min_ratio);
+  if (inverted > 0) fail(std::to_string(inverted) + " inverted tet(s)");
+  if (!newmark) {
+    V_ = (11.0 * U1 - 18.0 * U_ + 9.0 * Um1_ - 2.0 * Um2_) / (6.0 * dt);
+    A_ = (2.0 * U1 - 5.0 * U_ + 4.0 * Um1_ - Um2_) / (dt * dt);
+    Um2_ = std::move(Um1_);
+    Um1_ = std::move(U_);
+  } else {
+    const Eigen::VectorXd A1 = a_m * (U1 - U_) - (4.0 / dt) * V_ - A_;
+    V_ += 0.5 * dt * (A_ + A1);
+    A_ = A1;
+    if (impl_->start_steps > 0) {  // Houbolt's history builds up from the Newmark steps
+      --impl_->start_steps;
+      Um2_ = std::move(Um1_);
+      Um1_ = U_;
+    }
+  }
+  U_ = std::move(U1);
+  t_ = t1;
+  ++steps_;
+  return pressures;
+}
+
+Points DynamicsStepper::positions() const {
+  Points P = mesh_->points;
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    for (int a = 0; a < 3; ++a) P(i, a) += U_[3 * i + a];
+  return P;
+}
+
+double DynamicsStepper::energy() const {
+  return 0.5 * V_.dot(mdiag_.cwiseProduct(V_)) + 0.5 * U_.dot(K_ * U_) + 0.5 * U_.dot(S_.cwiseProduct(U_));
+}
+
+std::string DynamicsStepper::describe() const {
+  const auto& m = p_.elasticity.material;
+  long springs = 0;
+  for (Eigen::Index i = 0; i < p_.spring_stiffness.size(); ++i) springs += p_.spring_stiffness[i] > 0;
+  std::ostringstream os;
+  os << time_scheme_name(p_.scheme) << ", dt " << p_.dt_ms << " ms, " << 3 * mesh_->point_count() << " dofs, "
+     << mesh_->tet_count() << " tets, E " << m.E_along_kPa << " / " << m.E_across_kPa << " kPa along / across, nu "
+     << m.nu_along << " / " << m.nu_across << ", density " << p_.density_mg_per_mm3 << " mg/mm^3, Rayleigh alpha "
+     << p_.rayleigh_alpha_per_ms << " /ms beta " << p_.rayleigh_beta_ms << " ms, " << springs << " spring nodes"
+     << (p_.corotational ? ", corotational" : ", linear") << ", " << impl_->effective->backend_name();
+  return os.str();
+}
+
+Eigen::VectorXd area_springs(const Points& P, const Triangles& tris, double k) {
+  PROHEART_REQUIRE(std::isfinite(k) && k >= 0, "scene", "base_stiffness_kPa_per_mm", "must be >= 0, got " << k);
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(P.rows());
+  for (Eigen::Index t = 0; t < tris.rows(); ++t) {
+    const Vec3 a = P.row(tris(t, 0)).transpose(), b = P.row(tris(t, 1)).transpose(), c = P.row(tris(t, 2)).transpose();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    for (int j = 0; j < 3; ++j) s[tris(t, j)] += k * area / 3.0;
+  }
+  return s;
+}
+
+}  // namespace proheart
