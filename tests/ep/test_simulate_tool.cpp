@@ -145,6 +145,37 @@ TEST(SimulateHeart, SceneErrorsExit2WithoutOutput) {
   }
 }
 
+// Values of the wrong JSON type anywhere in the scene (a raw json type_error, exit 1, before the
+// schema moved to lib/ep/scene.h), a step count beyond the cap and a scene nested 300,000 deep
+// (a stack overflow before the loader's depth cap): exit 2 naming the scene and the key path.
+TEST(SimulateHeart, WrongSceneTypesExit2NamingTheKey) {
+  const fs::path d = test::temp_dir();
+  const fs::path model = write_model(d);
+  struct Bad { std::string json, needle; };
+  const std::vector<Bad> bad = {
+      {R"({"stimuli": [{"nodes": "1,2"}]})", "stimuli[0].nodes"},
+      {R"({"stimuli": [{"nodes": [1], "name": 3}]})", "stimuli[0].name"},
+      {R"({"stimuli": [{"nodes": [1], "onset_ms": "0"}]})", "stimuli[0].onset_ms"},
+      {R"({"stimuli": [{"nodes": [1], "count": "2"}]})", "stimuli[0].count"},
+      {R"({"stimuli": [{"nodes": [1], "count": 2.5}]})", "stimuli[0].count"},
+      {R"({"pathologies": [{"type": "scar", "labels": "3"}]})", "pathologies[0].labels"},
+      {R"({"pathologies": [{"type": "ectopic", "center": [-25, 0, 40], "onset_ms": "5"}]})", "pathologies[0].onset_ms"},
+      {R"({"stimuli": [{"center": [0, 25]}]})", "stimuli[0].center"},
+      {R"({"duration_ms": 1e7, "dt_ms": 1e-12})", "dt_ms"},
+      {std::string(300000, '[') + std::string(300000, ']'), "nested deeper than"}};
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    const auto s = scene(d, "bad" + std::to_string(i) + ".json", bad[i].json);
+    const fs::path out = d / ("out" + std::to_string(i));
+    const auto r = test::run_tool("simulate-heart", q(model) + " --scene " + q(s) + " --out " + q(out));
+    EXPECT_EQ(r.status, 2) << bad[i].json.substr(0, 80) << "\n" << r.output;
+    std::string want = s.string();  // "file: key"
+    want += ": ";
+    want += bad[i].needle;
+    EXPECT_NE(r.output.find(want), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "output folder made for a bad scene: " << bad[i].json.substr(0, 80);
+  }
+}
+
 // The activation map a run wrote (static/activation_time_ms, -1 = never activated), read by h5py.
 std::vector<double> activation_map(const fs::path& out) {
   const auto r = test::run_python("import h5py\nf = h5py.File('" + (out / "ep.h5").string() +
