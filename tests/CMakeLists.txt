@@ -20,6 +20,11 @@ foreach(m IN LISTS PROHEART_MODULES)
     if(m STREQUAL "tetmesh")
       target_link_libraries(test_${m} PRIVATE proheart_surface_cgal)
     endif()
+    if(m STREQUAL "fem")
+      # The elasticity tests mesh Lame's hollow sphere with CGAL, as users mesh (lib/tetmesh).
+      target_link_libraries(test_${m} PRIVATE proheart_tetmesh_cgal proheart_surface_cgal)
+      target_include_directories(test_${m} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tetmesh)
+    endif()
     if(m STREQUAL "anatomy")
       # The atlas and AHA tests measure against the phantom's analytic truth (lib/phantom).
       target_link_libraries(test_${m} PRIVATE proheart_phantom)

@@ -55,6 +55,18 @@ Mat6 elasticity_matrix_fibre_frame(const TransverselyIsotropicMaterial& m,
 /// same matrix: the transverse plane is isotropic).
 Mat6 elasticity_matrix_world(const Mat6& C_fibre, const Vec3& f);
 
+/// C (6 by 6, kPa) given in the orthonormal frame whose axes are the columns of `Q` (world
+/// components, det Q = +1), rotated to world axes: C_world = M C M^T with M the 6 by 6 Bond
+/// stress matrix of Q (sigma_world = Q sigma Q^T in Voigt form).
+Mat6 elasticity_matrix_rotated(const Mat6& C_frame, const Mat3& Q);
+
+/// The rotation R (det R = +1) of the polar decomposition F = R S of a 3 by 3 deformation
+/// gradient, accurate to ~1e-15: scaled Newton iterations R <- (g R + R^-T / g) / 2 when
+/// det F > 0, else (and if Newton does not converge) Eigen's JacobiSVD F = U Sigma V^T with
+/// R = U V^T, the last column of U (smallest singular value) flipped if det(U V^T) = -1.
+/// `inverted` (if given) is set to det F <= 0.
+Mat3 polar_rotation(const Mat3& F, bool* inverted = nullptr);
+
 struct ElasticityParams {
   TransverselyIsotropicMaterial material;
   /// #M by 3 unit fibre per tet, or empty: then the material must be isotropic
@@ -103,6 +115,12 @@ class CorotationalElasticity {
   /// The assembled rest stiffness (as elastic_stiffness): the tangent at u = 0.
   const SparseMatrix& rest_stiffness() const { return K0_; }
 
+  /// out = sum_t R_t K_t R_t^T v (3N, mN, for `v` 3N mm): the rotated ("warped") stiffness of
+  /// the rotations of internal_forces (#M), applied without assembling it; symmetric positive
+  /// semi-definite, the corotational tangent without the variation of R. `out` is resized.
+  void apply_rotated_stiffness(const std::vector<Mat3>& rotations, const Eigen::VectorXd& v,
+                               Eigen::VectorXd& out) const;
+
  private:
   const TetMesh* mesh_;
   const P1Geometry* geo_;
@@ -117,6 +135,22 @@ class CorotationalElasticity {
 /// enclosed volume: the pressure pushes the wall outward. (A heart model's endocardium is
 /// oriented into its cavity: use the closed cavity of lib/analysis, which is flipped.)
 void add_pressure_forces(const Points& X, const Triangles& tris, double p_kPa, Eigen::VectorXd& F);
+
+/// Solves K u = F for a free (unsupported) body under a self-equilibrated load `F` (3N, mN;
+/// zero net force and moment, as pressure on a closed surface or an active stress), `K` 3N by
+/// 3N from elastic_stiffness. The six rigid modes are removed by the constraints
+/// sum_i m_i u_i = 0 and sum_i m_i (X_i - c) x u_i = 0 (m the lumped mass, c its centroid),
+/// which is what Lagrange multipliers on those constraints give: K is factored (CHOLMOD) with
+/// three nodes held by six statically determinate supports (3-2-1: no reaction for an
+/// equilibrated load), then the rigid part of the solution is projected out. Returns u (3N, mm).
+/// `residual` (if given) gets |K u - F| / |F|, which is the load's imbalance.
+Eigen::VectorXd solve_free_body(const TetMesh& mesh, const P1Geometry& geo, const SparseMatrix& K,
+                                const Eigen::VectorXd& F, double* residual = nullptr);
+
+/// Removes from `u` (3N, mm) its rigid part: u <- u - G c with G the six rigid modes
+/// (translations, rotations about the lumped-mass centroid) and c making the result
+/// lumped-mass orthogonal to G.
+void remove_rigid_motion(const TetMesh& mesh, const P1Geometry& geo, Eigen::VectorXd& u);
 
 /// Number of tets whose deformed signed volume (at points X + u, `u` 3N mm) is <= 0, and the
 /// smallest ratio deformed/rest volume (through `min_ratio`, if given).
