@@ -15,6 +15,7 @@ packages=(
   # independent readers and peers used by tests and benchmarks
   python3 python3-numpy python3-scipy python3-nibabel python3-h5py python3-vtk9
   python3-meshio python3-skimage python3-matplotlib tetgen elastix
+  python3-dolfin  # FEniCS (legacy DOLFIN 2019): the peer of scripts/bench/bench_lame.py
 )
 
 missing=()

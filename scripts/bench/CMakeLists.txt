@@ -8,3 +8,8 @@ target_link_libraries(bench_ep PRIVATE proheart_ep proheart_io)
 # Distance transform and ball morphology benchmark (scripts/bench/bench_morphology.py).
 add_executable(bench_morphology_driver bench_morphology_driver.cpp)
 target_link_libraries(bench_morphology_driver PRIVATE proheart_image)
+# Lamé sphere elasticity benchmark against FEniCS (scripts/bench/bench_lame.py); meshes with CGAL
+# from the icospheres of tests/tetmesh/analytic_surfaces.h.
+add_executable(bench_lame_driver bench_lame_driver.cpp)
+target_link_libraries(bench_lame_driver PRIVATE proheart_fem proheart_tetmesh_cgal proheart_surface_cgal)
+target_include_directories(bench_lame_driver PRIVATE ${PROJECT_SOURCE_DIR}/tests/tetmesh)
