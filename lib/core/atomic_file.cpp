@@ -49,13 +49,62 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
+fs::path hdf5_path_for(const fs::path& p) {
+  const std::string ext = file_extension(p);
+  if (ext != ".xdmf" && ext != ".xmf") return p;
+  fs::path h5 = p;
+  return h5.replace_extension(".h5");
+}
+
+namespace {
+
+// The files a path stands for: itself, and for X.h5 / X.xdmf / X.xmf the whole pair.
+std::vector<fs::path> same_files(const fs::path& p) {
+  const std::string ext = file_extension(p);
+  if (ext != ".h5" && ext != ".xdmf" && ext != ".xmf") return {p};
+  fs::path stem = p;
+  stem.replace_extension();
+  return {p, fs::path(stem).concat(".h5"), fs::path(stem).concat(".xdmf"), fs::path(stem).concat(".xmf")};
+}
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code ec, ea, eb;
+  if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
+  const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+  return !ea && !eb && ca == cb;
+}
+
+}  // namespace
+
 void require_not_an_input(const fs::path& output, const std::vector<fs::path>& inputs) {
   for (const auto& in : inputs) {
-    std::error_code ec;
-    const bool same = fs::exists(output, ec) && fs::exists(in, ec) && fs::equivalent(output, in, ec);
-    if (same || fs::weakly_canonical(output, ec) == fs::weakly_canonical(in, ec))
-      throw InputError(output.string(), "output", "refusing to overwrite the input " + in.string());
+    if (in.empty()) continue;
+    for (const auto& o : same_files(output))
+      for (const auto& i : same_files(in))
+        if (same_file(o, i)) {
+          std::string what = "refusing to overwrite the input " + in.string();
+          if (o != output || i != in) what += " (" + o.string() + " and " + i.string() + " are one model or series)";
+          throw InputError(output.string(), "output", what);
+        }
   }
+}
+
+void create_output_folder(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return;
+  // The nearest part of the path that exists must be a folder.
+  for (fs::path p = dir; !p.empty(); p = p.parent_path()) {
+    const fs::file_status st = fs::status(p, ec);
+    if (fs::exists(st)) {
+      if (!fs::is_directory(st))
+        throw InputError(dir.string(), "output",
+                         p == dir ? "exists and is not a folder" : "cannot create the folder: " + p.string() + " is a file, not a folder");
+      break;
+    }
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string(), "output", "cannot create the folder: " + ec.message());
 }
 
 }  // namespace proheart

@@ -28,8 +28,17 @@ class AtomicFile {
 };
 
 /// Throws InputError (field "output") if `output` names the same file as any of `inputs`.
+/// A heart model or time series is a pair X.h5 + X.xdmf (writing either writes both, and
+/// readers given X.xdmf read X.h5), so X.h5, X.xdmf and X.xmf count as the same file here.
 void require_not_an_input(const std::filesystem::path& output,
                           const std::vector<std::filesystem::path>& inputs);
+
+/// The HDF5 file a path names: X.xdmf or X.xmf -> X.h5, anything else unchanged.
+std::filesystem::path hdf5_path_for(const std::filesystem::path& p);
+
+/// Creates the output folder `dir` and its parents (no-op if it exists). InputError (field
+/// "output", naming the path) if it or a parent is a regular file, or it cannot be created.
+void create_output_folder(const std::filesystem::path& dir);
 
 /// Lower-case extension with a trailing ".gz" kept: "a/b.nii.gz" -> ".nii.gz", "x.VTU" -> ".vtu".
 std::string file_extension(const std::filesystem::path& p);

@@ -1,8 +1,19 @@
 #include "core/hdf5.h"
 
 #include <hdf5.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -433,13 +444,105 @@ std::vector<T> read_selection(const std::string& file, const std::string& path, 
   return out;
 }
 
+// Refuses what libhdf5 would otherwise read blindly, before anything is allocated: storage in
+// other files (external, virtual), filters other than deflate/shuffle/fletcher32, a selection
+// of `selected` elements beyond max_read_bytes(), and a dataset that declares more data than
+// the file holds (contiguous: its extent past the end of the file; chunked: more than the
+// stored chunks can expand to, deflate expanding at most ~1032:1).
+void check_storage(const std::string& file, const std::string& path, hid_t fid, hid_t d,
+                   const DatasetInfo& inf, std::uint64_t selected, std::size_t mem_elem_size) {
+  Id type(H5Dget_type(d));
+  if (!type.ok()) throw InputError(file, path, "cannot read the dataset type" + hdf5_detail());
+  const std::uint64_t esz = std::max<std::uint64_t>(1, H5Tget_size(type.get()));
+  std::uint64_t n = 1;
+  bool overflow = false;
+  for (std::uint64_t x : inf.dims) {
+    if (x != 0 && n > std::numeric_limits<std::uint64_t>::max() / x) overflow = true;
+    else n *= x;
+  }
+  const std::uint64_t w = std::max<std::uint64_t>(esz, mem_elem_size);
+  const std::uint64_t cap = max_read_bytes();
+  if (overflow || n > std::numeric_limits<std::uint64_t>::max() / esz || selected > cap / w)
+    throw InputError(file, path, "declares " + shape_string(inf.dims) + " " + dtype_name(inf.dtype) +
+                                     " values, more than the limit of " + std::to_string(cap) +
+                                     " bytes per read (damaged or absurd header)");
+  Id dcpl(H5Dget_create_plist(d));
+  if (!dcpl.ok()) throw InputError(file, path, "cannot read the dataset storage" + hdf5_detail());
+  const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+  if (layout != H5D_COMPACT && layout != H5D_CONTIGUOUS && layout != H5D_CHUNKED)
+    throw InputError(file, path, "unsupported storage layout (virtual or unknown); expected compact, contiguous or chunked");
+  if (H5Pget_external_count(dcpl.get()) != 0)
+    throw InputError(file, path, "external storage (data in other files) is not supported");
+  const int nf = H5Pget_nfilters(dcpl.get());
+  if (nf < 0) throw InputError(file, path, "cannot read the dataset filters" + hdf5_detail());
+  bool deflate = false;
+  for (int i = 0; i < nf; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t nelem = 0;
+    char fname[64] = {};
+    const H5Z_filter_t id = H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelem, nullptr,
+                                           sizeof fname, fname, &config);
+    if (id == H5Z_FILTER_DEFLATE) deflate = true;
+    else if (id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_FLETCHER32)
+      throw InputError(file, path, "unsupported filter " + std::to_string(id) +
+                                       " (expected deflate, shuffle or fletcher32)");
+  }
+  if (n == 0) return;
+  const std::uint64_t need = n * esz;
+  const std::uint64_t fsize = [&] {
+    hsize_t s = 0;
+    return H5Fget_filesize(fid, &s) < 0 ? std::uint64_t{0} : static_cast<std::uint64_t>(s);
+  }();
+  const std::uint64_t stored = H5Dget_storage_size(d);
+  H5Eclear2(H5E_DEFAULT);
+  const std::string declared = "declares " + shape_string(inf.dims) + " " + dtype_name(inf.dtype) + " (" +
+                               std::to_string(need) + " bytes)";
+  if (layout == H5D_CONTIGUOUS) {
+    const haddr_t off = H5Dget_offset(d);
+    H5Eclear2(H5E_DEFAULT);
+    if (off == HADDR_UNDEF || stored < need)
+      throw InputError(file, path, declared + " but stores " + std::to_string(off == HADDR_UNDEF ? 0 : stored) +
+                                       " (truncated or damaged)");
+    if (off > fsize || need > fsize - off)
+      throw InputError(file, path, declared + " at byte " + std::to_string(off) + ", past the end of the " +
+                                       std::to_string(fsize) + "-byte file (truncated or damaged)");
+  } else if (layout == H5D_COMPACT) {
+    if (stored < need)
+      throw InputError(file, path, declared + " but stores " + std::to_string(stored) + " (damaged)");
+  } else {
+    if (stored > fsize)
+      throw InputError(file, path, "claims " + std::to_string(stored) + " bytes of chunks in a " +
+                                       std::to_string(fsize) + "-byte file (truncated or damaged)");
+    const std::uint64_t ratio = deflate ? 1100 : 1;
+    if (stored == 0 || need / ratio > stored)
+      throw InputError(file, path, declared + " but its chunks hold " + std::to_string(stored) +
+                                       " bytes (truncated or damaged)");
+  }
+}
+
 }  // namespace
+
+std::uint64_t max_read_bytes() {
+  if (const char* e = std::getenv("PROHEART_MAX_READ_MB")) {
+    char* end = nullptr;
+    const double mb = std::strtod(e, &end);
+    if (end != e && mb > 0) return static_cast<std::uint64_t>(mb * 1024 * 1024);
+  }
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  const std::uint64_t phys = pages > 0 && page > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page) : 0;
+  return std::max<std::uint64_t>(std::uint64_t{1} << 30, phys / 2);
+}
 
 template <class T>
 std::vector<T> File::read(const std::string& path, std::vector<std::uint64_t>* dims) const {
   const DatasetInfo inf = info(path);
   Id d(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
   if (!d.ok()) throw InputError(name_, path, "cannot open the dataset" + hdf5_detail());
+  {
+    std::uint64_t n = 1;
+    for (auto x : inf.dims) n = x == 0 || n <= std::numeric_limits<std::uint64_t>::max() / x ? n * x : std::numeric_limits<std::uint64_t>::max();
+    check_storage(name_, path, id_, d.get(), inf, n, sizeof(T));
+  }
   if (dims) *dims = inf.dims;
   return read_selection<T>(name_, path, d.get(), H5S_ALL, H5S_ALL, inf.size());
 }
@@ -449,7 +552,7 @@ std::vector<T> File::read_rows(const std::string& path, std::uint64_t first, std
                                std::vector<std::uint64_t>* dims) const {
   const DatasetInfo inf = info(path);
   PROHEART_REQUIRE(!inf.dims.empty(), name_, path, "expected a dataset of rank >= 1, got a scalar");
-  PROHEART_REQUIRE(first + count <= inf.dims[0], name_, path,
+  PROHEART_REQUIRE(count <= inf.dims[0] && first <= inf.dims[0] - count, name_, path,
                    "rows " << first << ".." << first + count << " out of range: the dataset has "
                            << inf.dims[0] << " rows");
   Id d(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
@@ -458,6 +561,11 @@ std::vector<T> File::read_rows(const std::string& path, std::uint64_t first, std
   start[0] = first;
   cnt[0] = count;
   std::vector<std::uint64_t> out_dims(cnt.begin(), cnt.end());
+  {
+    std::uint64_t n = 1;
+    for (auto x : out_dims) n = x == 0 || n <= std::numeric_limits<std::uint64_t>::max() / x ? n * x : std::numeric_limits<std::uint64_t>::max();
+    check_storage(name_, path, id_, d.get(), inf, n, sizeof(T));
+  }
   if (dims) *dims = out_dims;
   if (count == 0) return {};
   Id fspace(H5Dget_space(d.get()));
@@ -527,6 +635,19 @@ void put_attribute(hid_t file, const std::string& fname, const std::string& obje
     throw InputError(fname, field, "cannot write the attribute" + hdf5_detail());
 }
 
+// Element count of an attribute's dataspace, refused beyond kMaxAttributeElements (attributes
+// are small metadata; a damaged header can declare anything).
+constexpr std::int64_t kMaxAttributeElements = 1 << 20;
+std::size_t attribute_elements(hid_t a, const std::string& fname, const std::string& field) {
+  Id space(H5Aget_space(a));
+  const hssize_t n = space.ok() ? H5Sget_simple_extent_npoints(space.get()) : -1;
+  if (n < 0) throw InputError(fname, field, "cannot read the attribute's shape" + hdf5_detail());
+  if (n > kMaxAttributeElements)
+    throw InputError(fname, field, "declares " + std::to_string(n) + " elements, more than the " +
+                                       std::to_string(kMaxAttributeElements) + " an attribute may hold (damaged?)");
+  return static_cast<std::size_t>(n);
+}
+
 Id open_attribute(hid_t file, const std::string& fname, const std::string& object,
                   const std::string& name) {
   const std::string field = attr_field(object, name);
@@ -586,9 +707,9 @@ std::string File::read_string_attribute(const std::string& object, const std::st
   Id type(H5Aget_type(a.get()));
   if (H5Tget_class(type.get()) != H5T_STRING)
     throw InputError(name_, field, std::string("expected a string attribute, got ") + dtype_name(classify(type.get())));
-  Id space(H5Aget_space(a.get()));
-  if (H5Sget_simple_extent_npoints(space.get()) != 1)
-    throw InputError(name_, field, "expected a single string");
+  if (attribute_elements(a.get(), name_, field) != 1) throw InputError(name_, field, "expected a single string");
+  // A variable-length string lives in the file's global heap, which libhdf5 follows blindly:
+  // the readers run check_in_child() first, so a poisoned heap crashes the child, not us.
   if (H5Tis_variable_str(type.get()) > 0) {
     Id mem(H5Tcopy(H5T_C_S1));
     H5Tset_size(mem.get(), H5T_VARIABLE);
@@ -600,6 +721,8 @@ std::string File::read_string_attribute(const std::string& object, const std::st
     return s;
   }
   const std::size_t n = H5Tget_size(type.get());
+  if (n == 0 || n > (std::size_t{16} << 20))
+    throw InputError(name_, field, "fixed-length string of " + std::to_string(n) + " bytes: expected 1 byte to 16 MiB");
   std::string s(n, '\0');
   Id mem(H5Tcopy(type.get()));
   if (H5Aread(a.get(), mem.get(), s.data()) < 0) throw InputError(name_, field, "cannot read the attribute" + hdf5_detail());
@@ -615,8 +738,7 @@ std::vector<double> File::read_double_array_attribute(const std::string& object,
   const H5T_class_t c = H5Tget_class(type.get());
   if (c != H5T_INTEGER && c != H5T_FLOAT)
     throw InputError(name_, field, std::string("expected a numeric attribute, got ") + dtype_name(classify(type.get())));
-  Id space(H5Aget_space(a.get()));
-  std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+  std::vector<double> v(attribute_elements(a.get(), name_, field));
   if (!v.empty() && H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0)
     throw InputError(name_, field, "cannot read the attribute" + hdf5_detail());
   return v;
@@ -629,8 +751,7 @@ std::vector<std::int64_t> File::read_int_array_attribute(const std::string& obje
   Id type(H5Aget_type(a.get()));
   if (H5Tget_class(type.get()) != H5T_INTEGER)
     throw InputError(name_, field, std::string("expected an integer attribute, got ") + dtype_name(classify(type.get())));
-  Id space(H5Aget_space(a.get()));
-  std::vector<std::int64_t> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.get())));
+  std::vector<std::int64_t> v(attribute_elements(a.get(), name_, field));
   if (!v.empty() && H5Aread(a.get(), H5T_NATIVE_INT64, v.data()) < 0)
     throw InputError(name_, field, "cannot read the attribute" + hdf5_detail());
   return v;
@@ -646,6 +767,174 @@ std::int64_t File::read_int_attribute(const std::string& object, const std::stri
   const auto v = read_int_array_attribute(object, name);
   PROHEART_REQUIRE(v.size() == 1, name_, attr_field(object, name), "expected one integer, got " << v.size());
   return v[0];
+}
+
+// ---- containment -------------------------------------------------------------------------
+
+namespace {
+
+bool g_in_check_child = false;
+
+void write_all(int fd, const std::string& s) {
+  std::size_t done = 0;
+  while (done < s.size()) {
+    const ssize_t w = ::write(fd, s.data() + done, s.size() - done);
+    if (w <= 0) return;
+    done += static_cast<std::size_t>(w);
+  }
+}
+
+// The message of an InputError without its "file: field: " prefix.
+std::string bare_message(const InputError& e) {
+  std::string m = e.what();
+  std::size_t skip = 0;
+  if (!e.file().empty()) skip += e.file().size() + 2;
+  if (!e.field().empty()) skip += e.field().size() + 2;
+  return skip <= m.size() ? m.substr(skip) : m;
+}
+
+double check_seconds(const std::filesystem::path& file) {
+  if (const char* e = std::getenv("PROHEART_HDF5_CHECK_SECONDS")) {
+    char* end = nullptr;
+    const double s = std::strtod(e, &end);
+    if (end != e && s > 0) return s;
+  }
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(file, ec);
+  return 60.0 + (ec ? 0.0 : static_cast<double>(size) / 5e6);
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+[[noreturn]] void run_child(int fd, const std::function<void()>& read, double seconds) {
+  g_in_check_child = true;
+  // No core dumps, no output (the parent reports), a CPU limit for loops and a memory limit
+  // (address space now + max_read_bytes(); not under AddressSanitizer, which reserves terabytes).
+  const int devnull = ::open("/dev/null", O_WRONLY);
+  if (devnull >= 0) {
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+  }
+  rlimit core{0, 0};
+  setrlimit(RLIMIT_CORE, &core);
+  const rlim_t cpu = static_cast<rlim_t>(std::ceil(seconds));
+  rlimit cpu_lim{cpu, cpu + 5};
+  setrlimit(RLIMIT_CPU, &cpu_lim);
+  if (!kSanitized) {
+    std::uint64_t vm_pages = 0;
+    std::ifstream statm("/proc/self/statm");
+    if (statm >> vm_pages) {
+      const std::uint64_t now = vm_pages * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+      const rlim_t limit = static_cast<rlim_t>(now + 2 * max_read_bytes() + (std::uint64_t{256} << 20));
+      rlimit as{limit, limit};
+      setrlimit(RLIMIT_AS, &as);
+    }
+  }
+  int code = 0;
+  std::string msg;
+  try {
+    read();
+  } catch (const InputError& e) {
+    code = 2;
+    msg = e.file() + '\0' + e.field() + '\0' + bare_message(e);
+  } catch (const NumericalError& e) {
+    code = 4;
+    msg = e.what();
+  } catch (const std::bad_alloc&) {
+    code = 3;
+  } catch (const std::exception& e) {
+    code = 1;
+    msg = e.what();
+  } catch (...) {
+    code = 1;
+    msg = "unknown exception";
+  }
+  write_all(fd, msg);
+  ::close(fd);
+  _exit(code);
+}
+
+}  // namespace
+
+void check_in_child(const std::filesystem::path& file, const std::function<void()>& read) {
+  if (g_in_check_child) return;
+  const std::string name = file.string();
+  const double seconds = check_seconds(file);
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) return;
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return;
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    run_child(fds[1], read, seconds);
+  }
+  ::close(fds[1]);
+  // Collect the child's message until it exits (EOF) or the wall-clock limit passes (a loop
+  // that sleeps, or a machine too loaded for the CPU limit to trigger first).
+  std::string msg;
+  bool timed_out = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds * 2 + 1);
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) continue;
+    char buf[4096];
+    const ssize_t got = ::read(fds[0], buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    msg.append(buf, static_cast<std::size_t>(got));
+  }
+  ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  std::ostringstream secs;
+  secs << seconds;
+  if (timed_out || (WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU))
+    throw InputError(name, "", "damaged HDF5 file: libhdf5 did not finish reading it within " + secs.str() +
+                                   " s (a corrupted B-tree or heap can make it loop); nothing was read");
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    const char* sname = sigabbrev_np(sig);
+    throw InputError(name, "", "damaged HDF5 file: libhdf5 crashed reading it (signal " + std::to_string(sig) +
+                                   (sname ? std::string(", SIG") + sname : std::string()) +
+                                   ", contained in a checking process); nothing was read");
+  }
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  if (code == 0) return;
+  if (code == 2) {
+    const std::size_t a = msg.find('\0');
+    const std::size_t b = a == std::string::npos ? std::string::npos : msg.find('\0', a + 1);
+    if (b == std::string::npos) throw InputError(name, "", msg);
+    throw InputError(msg.substr(0, a), msg.substr(a + 1, b - a - 1), msg.substr(b + 1));
+  }
+  if (code == 3)
+    throw InputError(name, "", "damaged HDF5 file: reading it needed more memory than the limit of " +
+                                   std::to_string(2 * max_read_bytes()) + " bytes; nothing was read");
+  if (code == 4) throw NumericalError(msg);
+  throw std::runtime_error(msg.empty() ? name + ": the HDF5 check failed (exit " + std::to_string(code) + ")" : msg);
 }
 
 }  // namespace proheart::h5

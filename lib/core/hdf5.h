@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -146,13 +147,12 @@ class File {
   template <class T>
   std::vector<T> read_vector(const std::string& path,
                              std::optional<std::uint64_t> expected_size = std::nullopt) const {
-    std::vector<std::uint64_t> d;
-    std::vector<T> v = read<T>(path, &d);
+    std::vector<std::uint64_t> d = info(path).dims;  // shape first, then allocate
     PROHEART_REQUIRE(d.size() == 1, name_, path,
                      "expected a 1-D " << type_name<T>() << " dataset, got rank " << d.size());
     PROHEART_REQUIRE(!expected_size || d[0] == *expected_size, name_, path,
                      "expected " << *expected_size << " values, got " << d[0]);
-    return v;
+    return read<T>(path, &d);
   }
   /// Reads a 2-D dataset into a row-major matrix. `Cols` fixes the column count at compile
   /// time (Eigen::Dynamic = any, or `cols` >= 0 to require one); `rows` >= 0 requires a row count.
@@ -161,8 +161,8 @@ class File {
   Eigen::Matrix<T, Eigen::Dynamic, Cols, Eigen::RowMajor> read_matrix(
       const std::string& path, Eigen::Index rows = -1, Eigen::Index cols = -1) const {
     if (Cols != Eigen::Dynamic) cols = Cols;
-    std::vector<std::uint64_t> d;
-    std::vector<T> v = read<T>(path, &d);
+    // The shape is checked from the header, before anything is allocated.
+    std::vector<std::uint64_t> d = info(path).dims;
     auto shape = [&] {
       std::string s;
       for (std::size_t i = 0; i < d.size(); ++i) s += (i ? "×" : "") + std::to_string(d[i]);
@@ -174,6 +174,7 @@ class File {
     PROHEART_REQUIRE(d.size() == 2, name_, path, want << shape());
     PROHEART_REQUIRE(cols < 0 || d[1] == static_cast<std::uint64_t>(cols), name_, path, want << shape());
     PROHEART_REQUIRE(rows < 0 || d[0] == static_cast<std::uint64_t>(rows), name_, path, want << shape());
+    std::vector<T> v = read<T>(path, &d);
     Eigen::Matrix<T, Eigen::Dynamic, Cols, Eigen::RowMajor> m(static_cast<Eigen::Index>(d[0]),
                                                               static_cast<Eigen::Index>(d[1]));
     std::copy(v.begin(), v.end(), m.data());
@@ -239,5 +240,23 @@ class File {
 
 /// True if `path` starts with the HDF5 signature (without opening it with HDF5).
 bool is_hdf5_file(const std::filesystem::path& path);
+
+/// The most bytes one dataset read may allocate: half the physical memory, at least 1 GiB
+/// (PROHEART_MAX_READ_MB overrides it). A dataset that declares more is an InputError before
+/// anything is allocated, as is one that declares more than the file can hold.
+std::uint64_t max_read_bytes();
+
+/// Contains libhdf5 on damaged files. libhdf5 trusts the file's internal structures (object
+/// headers, B-trees, local and global heaps): some corruptions make it segfault or loop
+/// forever, and no check from outside can rule that out. `read` (which reads `file` through
+/// this wrapper, exactly as the caller is about to) is first run in a forked child with a CPU
+/// and memory limit and its output discarded:
+///   - the child crashed (a signal) or ran out of time: InputError(file) "damaged HDF5 file";
+///   - it threw an InputError: the same InputError is thrown here (file, field, message);
+///   - it succeeded: returns, and the caller reads the file again in this process: libhdf5
+///     is deterministic, so the same calls on the same bytes do the same thing.
+/// The time limit is 60 s + 1 s per 5 MB of file (PROHEART_HDF5_CHECK_SECONDS overrides it).
+/// Inside the child (nested calls) and where fork fails, `read` is not run and this returns.
+void check_in_child(const std::filesystem::path& file, const std::function<void()>& read);
 
 }  // namespace proheart::h5

@@ -68,7 +68,18 @@ void write_frames(h5::File& f, const VolumeToWrite& v, const std::vector<std::ui
 
 }  // namespace
 
+namespace {
+RawVolume read_hdf5_image_here(const fs::path& path, bool with_data);
+}  // namespace
+
 RawVolume read_hdf5_image(const fs::path& path, bool with_data) {
+  // libhdf5 can crash or loop on a damaged file: the same read runs in a checking child first.
+  h5::check_in_child(path, [&] { (void)read_hdf5_image_here(path, with_data); });
+  return read_hdf5_image_here(path, with_data);
+}
+
+namespace {
+RawVolume read_hdf5_image_here(const fs::path& path, bool with_data) {
   const std::string file = path.string();
   h5::File f = [&] {
     try {
@@ -129,6 +140,7 @@ RawVolume read_hdf5_image(const fs::path& path, bool with_data) {
   }
   return r;
 }
+}  // namespace
 
 void write_hdf5_image(const VolumeToWrite& v, const fs::path& path) {
   const auto& d = v.geometry.dims;

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/hdf5.h"
 #include "core/log.h"
@@ -113,9 +114,9 @@ void write_heart_model(const HeartModel& model_in, const fs::path& h5path, const
   xout.commit();
 }
 
-HeartModel read_heart_model(const fs::path& path) {
-  fs::path h5path = path;
-  if (file_extension(path) == ".xdmf" || file_extension(path) == ".xmf") h5path.replace_extension(".h5");
+namespace {
+
+HeartModel read_heart_model_h5(const fs::path& h5path) {
   const std::string file = h5path.string();
   h5::File f = h5::File::open(h5path);
   PROHEART_REQUIRE(f.has_attribute("/", "format"), file, "/@format",
@@ -146,8 +147,18 @@ HeartModel read_heart_model(const fs::path& path) {
   }
   for (Eigen::Index i = 0; i < model.mesh.points.rows(); ++i)
     PROHEART_REQUIRE(model.mesh.points.row(i).allFinite(), file, "/mesh/points", "point " << i << " is not finite");
+  require_plausible_points(model.mesh.points, file, "/mesh/points");
   validate(model, file);
   return model;
+}
+
+}  // namespace
+
+HeartModel read_heart_model(const fs::path& path) {
+  const fs::path h5path = hdf5_path_for(path);
+  // libhdf5 can crash or loop on a damaged file: the same read runs in a checking child first.
+  h5::check_in_child(h5path, [&] { (void)read_heart_model_h5(h5path); });
+  return read_heart_model_h5(h5path);
 }
 
 }  // namespace proheart

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/hdf5.h"
 #include "core/log.h"
@@ -229,11 +230,10 @@ struct TimeSeriesReader::Impl {
   explicit Impl(const fs::path& h5) : file(h5.string()), f(h5::File::open(h5)) {}
 };
 
-TimeSeriesReader::TimeSeriesReader(const fs::path& path) {
-  fs::path h5 = path;
-  if (file_extension(path) == ".xdmf" || file_extension(path) == ".xmf") h5.replace_extension(".h5");
-  impl_ = std::make_unique<Impl>(h5);
-  Impl& s = *impl_;
+namespace {
+
+// Reads the header of the series (everything but the steps) into `s`.
+void open_series(TimeSeriesReader::Impl& s) {
   PROHEART_REQUIRE(s.f.has_attribute("/", "format"), s.file, "/@format",
                    "missing: not a proheart time series (expected format \"" << kFormat << "\")");
   const std::string format = s.f.read_string_attribute("/", "format");
@@ -242,9 +242,14 @@ TimeSeriesReader::TimeSeriesReader(const fs::path& path) {
   PROHEART_REQUIRE(ver >= 1 && ver <= kVersion, s.file, "/@format_version", "version " << ver << " is not supported");
   s.mesh.points = s.f.read_matrix<double, 3>("/mesh/points");
   s.mesh.tets = s.f.read_matrix<int, 4>("/mesh/tets");
+  require_plausible_points(s.mesh.points, s.file, "/mesh/points");
   check_read_tets(s.mesh, s.file, "/mesh/tets");
   s.times = s.f.read_vector<double>("/times_ms");
   PROHEART_REQUIRE(!s.times.empty(), s.file, "/times_ms", "no steps");
+  PROHEART_REQUIRE(s.f.is_group("/steps"), s.file, "/steps", "missing group");
+  const std::size_t groups = s.f.members("/steps").size();
+  PROHEART_REQUIRE(groups == s.times.size(), s.file, "/times_ms",
+                   s.times.size() << " times for " << groups << " step groups in /steps: expected one time per step");
   for (std::size_t k = 0; k < s.times.size(); ++k) {
     PROHEART_REQUIRE(std::isfinite(s.times[k]) && (k == 0 || s.times[k] > s.times[k - 1]), s.file, "/times_ms",
                      "times must be finite and increase (entry " << k << " is " << s.times[k] << ")");
@@ -265,6 +270,35 @@ TimeSeriesReader::TimeSeriesReader(const fs::path& path) {
   }
 }
 
+TimeStep read_step(const TimeSeriesReader::Impl& s, std::size_t k);
+std::map<std::string, Eigen::VectorXd> read_statics(const TimeSeriesReader::Impl& s);
+
+}  // namespace
+
+TimeSeriesReader::TimeSeriesReader(const fs::path& path) {
+  const fs::path h5 = hdf5_path_for(path);
+  // libhdf5 can crash or loop on a damaged file: the checking child opens the series and reads
+  // the static fields and every step first, exactly as the reader's users do, and discards
+  // them. A bad step is the user's error when (if) that step is read, not the reader's: the
+  // child only has to survive it.
+  h5::check_in_child(h5, [&] {
+    Impl s(h5);
+    open_series(s);
+    try {
+      (void)read_statics(s);
+    } catch (const InputError&) {
+    }
+    for (std::size_t k = 0; k < s.times.size(); ++k) {
+      try {
+        (void)read_step(s, k);
+      } catch (const InputError&) {
+      }
+    }
+  });
+  impl_ = std::make_unique<Impl>(h5);
+  open_series(*impl_);
+}
+
 TimeSeriesReader::~TimeSeriesReader() = default;
 const TetMesh& TimeSeriesReader::mesh() const { return impl_->mesh; }
 const std::vector<double>& TimeSeriesReader::times_ms() const { return impl_->times; }
@@ -274,7 +308,11 @@ std::vector<std::string> TimeSeriesReader::point_field_names() const { return im
 std::vector<std::string> TimeSeriesReader::cell_field_names() const { return impl_->cnames; }
 
 std::map<std::string, Eigen::VectorXd> TimeSeriesReader::static_point_fields() const {
-  const Impl& s = *impl_;
+  return read_statics(*impl_);
+}
+
+namespace {
+std::map<std::string, Eigen::VectorXd> read_statics(const TimeSeriesReader::Impl& s) {
   std::map<std::string, Eigen::VectorXd> out;
   if (!s.f.is_group("/static")) return out;
   for (const auto& name : s.f.members("/static")) {
@@ -284,8 +322,12 @@ std::map<std::string, Eigen::VectorXd> TimeSeriesReader::static_point_fields() c
   return out;
 }
 
-TimeStep TimeSeriesReader::step(std::size_t k) const {
-  const Impl& s = *impl_;
+}  // namespace
+
+TimeStep TimeSeriesReader::step(std::size_t k) const { return read_step(*impl_, k); }
+
+namespace {
+TimeStep read_step(const TimeSeriesReader::Impl& s, std::size_t k) {
   PROHEART_REQUIRE(k < s.times.size(), s.file, "/steps", "step " << k << " out of range (" << s.times.size() << " steps)");
   const std::string g = step_group(k);
   PROHEART_REQUIRE(s.f.is_group(g), s.file, g, "missing step group");
@@ -304,6 +346,8 @@ TimeStep TimeSeriesReader::step(std::size_t k) const {
   }
   return st;
 }
+
+}  // namespace
 
 TimeSeries read_time_series(const fs::path& path) {
   TimeSeriesReader r(path);

@@ -104,8 +104,9 @@ class TimeSeriesReader {
   /// Step k (0-based): InputError naming the file and dataset if missing or of the wrong shape.
   TimeStep step(std::size_t k) const;
 
+  struct Impl;  ///< (the implementation's; not for use outside time_series.cpp)
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -5,7 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <fstream>
+
+#include <unistd.h>
 
 #include "core/atomic_file.h"
 #include "core/types.h"
@@ -227,6 +232,81 @@ TEST(Hdf5, DamagedFilesAreInputErrors) {
   EXPECT_TRUE(threw);
   EXPECT_TRUE(h5::is_hdf5_file(full));
   EXPECT_FALSE(h5::is_hdf5_file(d / "text.h5"));
+}
+
+template <class F>
+void expect_input_error(F&& f, const fs::path& file, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no InputError for " << file << " (" << needle << ")";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find(file.string()), std::string::npos) << w;
+    EXPECT_NE(w.find(needle), std::string::npos) << "want '" << needle << "' in: " << w;
+  }
+}
+
+// A header can declare any shape: 2^40 x 3 /mesh/points was std::bad_alloc (exit 1). Every
+// declared size is checked against the memory cap and the bytes the file holds first.
+TEST(Hdf5, DeclaredSizesAreCheckedBeforeAllocating) {
+  const fs::path p = test::temp_dir() / "huge.h5";
+  const auto r = test::run_python(R"(
+import h5py, numpy as np
+with h5py.File(')" + p.string() + R"(', 'w', libver='latest') as f:
+    f.create_dataset('huge_chunked', shape=(2**40, 3), dtype='<f8', chunks=(1024, 3))
+    f.create_dataset('huge_contiguous', shape=(2**40, 3), dtype='<f8')
+    f.create_dataset('unwritten', shape=(1000, 3), dtype='<f8')
+    f.create_dataset('sparse', shape=(100000, 3), dtype='<f8', chunks=(100, 3), compression='gzip')
+    f['sparse'][0:100] = 1.0
+    f['ok'] = np.arange(30.0).reshape(10, 3)
+    f.attrs['many'] = np.zeros(2_000_000)
+)");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const h5::File f = h5::File::open(p);
+  expect_input_error([&] { f.read_matrix<double, 3>("/huge_chunked"); }, p,
+                           "/huge_chunked: declares 1099511627776×3 float64 values, more than the limit of");
+  expect_input_error([&] { f.read<double>("/huge_contiguous"); }, p, "/huge_contiguous: declares");
+  expect_input_error([&] { f.read_rows<double>("/huge_contiguous", 0, 2); }, p,
+                           "/huge_contiguous: declares 1099511627776×3 float64 (26388279066624 bytes) but stores 0");
+  expect_input_error([&] { f.read_matrix<double, 3>("/unwritten"); }, p, "/unwritten: declares 1000×3 float64 (24000 bytes) but stores 0");
+  expect_input_error([&] { f.read_matrix<double, 3>("/sparse"); }, p, "but its chunks hold");
+  expect_input_error([&] { f.read_double_array_attribute("/", "many"); }, p,
+                           "/@many: declares 2000000 elements, more than the 1048576 an attribute may hold");
+  // Shapes are refused from the header, before the data are read.
+  expect_input_error([&] { f.read_matrix<double, 4>("/ok"); }, p, "/ok: expected a 2-D float64 dataset N×4, got 10×3");
+  EXPECT_EQ((f.read_matrix<double, 3>("/ok")(9, 2)), 29.0);
+  EXPECT_EQ(f.read_rows<double>("/ok", 8, 2).at(5), 29.0);
+  expect_input_error([&] { f.read_rows<double>("/ok", std::uint64_t{1} << 63, std::uint64_t{1} << 63); }, p, "out of range");
+}
+
+// libhdf5 trusts the file's B-trees and heaps; what it cannot survive is contained: the read
+// runs first in a forked child, and a crash, a loop or an error there is an InputError here.
+TEST(Hdf5, CheckInChildContainsCrashesLoopsAndErrors) {
+  const fs::path p = test::temp_dir() / "some.h5";
+  { std::ofstream(p) << "x"; }
+  expect_input_error([&] { h5::check_in_child(p, [] { std::raise(SIGSEGV); }); }, p,
+                           "damaged HDF5 file: libhdf5 crashed reading it (signal 11, SIGSEGV");
+  expect_input_error([&] { h5::check_in_child(p, [] { std::abort(); }); }, p, "signal 6, SIGABRT");
+  ::setenv("PROHEART_HDF5_CHECK_SECONDS", "1", 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  expect_input_error([&] { h5::check_in_child(p, [] { for (;;) asm volatile(""); }); }, p,
+                           "did not finish reading it within 1 s");
+  expect_input_error([&] { h5::check_in_child(p, [] { for (;;) ::pause(); }); }, p, "did not finish");
+  ::unsetenv("PROHEART_HDF5_CHECK_SECONDS");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+  // An InputError in the child comes back with its file, field and message.
+  try {
+    h5::check_in_child(p, [] { throw InputError("a.h5", "/mesh/points", "point 3 is odd"); });
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "a.h5");
+    EXPECT_EQ(e.field(), "/mesh/points");
+    EXPECT_STREQ(e.what(), "a.h5: /mesh/points: point 3 is odd");
+  }
+  // Success returns; the child's side effects stay in the child.
+  int touched = 0;
+  h5::check_in_child(p, [&] { touched = 1; });
+  EXPECT_EQ(touched, 0);
 }
 
 }  // namespace
