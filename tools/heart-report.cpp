@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
     PROHEART_DEBUG("heart-report options: " << options.dump());
 
     // 2. Inputs.
+    check_output_folder(out_dir);  // before the work, not after it
     const HeartModel model = read_heart_model(model_path);
     const TimeSeries series = read_time_series(series_path);
     PROHEART_REQUIRE(series.mesh.points.rows() == model.mesh.points.rows(), series_path, "/mesh/points",
@@ -122,9 +123,9 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) inputs.emplace_back(truth_path);
     for (const char* f : {"report.json", "report.html", "volumes.csv", "rotation.csv", "radial.csv", "thickness.csv",
                           "strain.csv", "volumes.png", "rotation.png", "radial.png", "thickness.png", "strain.png",
-                          "strain_segments.png"})
+                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv"})
       require_not_an_input(dir / f, inputs);
-    fs::create_directories(dir);
+    create_output_folder(dir);
     HeartReportOptions o;
     o.inputs = {{"Model", model_path}, {"Series", series_path}, {"Frames", std::to_string(a.times_ms.size())}};
     if (!truth_path.empty()) o.inputs.push_back({"Truth", truth_path});
@@ -134,6 +135,7 @@ int main(int argc, char** argv) {
       o.truth = &truth;
       o.truth_file = truth_path;
     }
+    if (series.metadata.contains("cycle")) o.cycle = &series.metadata["cycle"];  // simulate-heart's cardiac cycle
     write_heart_report(a, dir, o);
 
     // 5. Summary.

@@ -131,7 +131,9 @@ int main(int argc, char** argv) {
     if (!params_file.empty()) {
       require_not_an_input(out / "truth.json", {params_file});
     }
-    fs::create_directories(out);
+    // Before anything is written: the model of --motion-of (X.h5 or X.xdmf) is an input.
+    if (!motion_of.empty()) require_not_an_input(out / "series.h5", {motion_of});
+    create_output_folder(out);
 
     // 2. Images.
     const fs::path labels_path = out / "labels.nii.gz", image_path = out / "image.nii.gz";
@@ -178,7 +180,7 @@ int main(int argc, char** argv) {
                                                     {"rv_blood", rp.rv_blood}}},
                                    {"noise", rp.snr > 0 ? (rp.rician ? "rician" : "gaussian") : "none"}}}};
     if (!no_surfaces) {
-      fs::create_directories(out / "surfaces");
+      create_output_folder(out / "surfaces");
       PhantomMeshParams mp;
       mp.edge_mm = surface_edge;
       for (std::size_t k = 0; k < times.size(); ++k) {

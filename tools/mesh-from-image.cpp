@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
                    vtp = dir / (name + "_surface.vtp"), qjson = dir / (name + "_quality.json");
     for (const auto& p : {h5, dir / (name + ".xdmf"), vtu, vtp, qjson})
       require_not_an_input(p, {in, atlas_path, atlas_fibres_path});
+    check_output_folder(dir);  // before the work, not after it
     // The atlas is read before any work, so a bad file fails fast.
     Labels3 zones;
     VectorImage3 atlas_vectors;
@@ -267,7 +268,7 @@ int main(int argc, char** argv) {
     stage("anatomy", 6);
 
     // 8. outputs
-    fs::create_directories(dir);
+    create_output_folder(dir);
     nlohmann::json quality = {{"quality", to_json(q)},
                               {"surface", {{"marching_cubes_faces", mc_faces},
                                            {"faces", surface.face_count()},

@@ -90,6 +90,14 @@ void require_not_an_input(const fs::path& output, const std::vector<fs::path>& i
 }
 
 void create_output_folder(const fs::path& dir) {
+  check_output_folder(dir);
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string(), "output", "cannot create the folder: " + ec.message());
+}
+
+void check_output_folder(const fs::path& dir) {
   std::error_code ec;
   if (fs::is_directory(dir, ec)) return;
   // The nearest part of the path that exists must be a folder.
@@ -103,8 +111,6 @@ void create_output_folder(const fs::path& dir) {
     }
     if (p == p.parent_path()) break;
   }
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(dir.string(), "output", "cannot create the folder: " + ec.message());
 }
 
 }  // namespace proheart

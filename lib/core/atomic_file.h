@@ -40,6 +40,10 @@ std::filesystem::path hdf5_path_for(const std::filesystem::path& p);
 /// "output", naming the path) if it or a parent is a regular file, or it cannot be created.
 void create_output_folder(const std::filesystem::path& dir);
 
+/// The checks of create_output_folder without creating anything, for tools to fail before
+/// their work rather than after it.
+void check_output_folder(const std::filesystem::path& dir);
+
 /// Lower-case extension with a trailing ".gz" kept: "a/b.nii.gz" -> ".nii.gz", "x.VTU" -> ".vtu".
 std::string file_extension(const std::filesystem::path& p);
 
