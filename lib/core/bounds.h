@@ -46,7 +46,7 @@ void require_plausible_affine(const Eigen::MatrixBase<Derived>& a, const std::st
                               const std::string& field) {
   PROHEART_REQUIRE(a.allFinite(), file, field, "the affine has non-finite entries");
   for (int c = 0; c < 3; ++c) {
-    const double s = a.col(c).head(3).norm();
+    const double s = a.col(c).head(3).stableNorm();  // 1e200 squared overflows norm()
     PROHEART_REQUIRE(plausible_spacing(s), file, field,
                      "voxel spacing " << s << " mm along axis " << c << ": expected " << kMinSpacingMm << " to "
                                       << kMaxSpacingMm << " mm");

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "image/image_io_internal.h"
@@ -148,12 +149,18 @@ Format format_of(const fs::path& path) {
 RawVolume read_raw(const fs::path& path, bool with_data) {
   const Format f = format_of(path);
   require_readable_file(path);
+  RawVolume r;
   switch (f) {
-    case Format::nifti: return read_nifti(path, with_data);
-    case Format::metaimage: return read_metaimage(path, with_data);
-    case Format::hdf5: return read_hdf5_image(path, with_data);
+    case Format::nifti: r = read_nifti(path, with_data); break;
+    case Format::metaimage: r = read_metaimage(path, with_data); break;
+    case Format::hdf5: r = read_hdf5_image(path, with_data); break;
   }
-  PROHEART_ASSERT(false, "unreachable");
+  // Absurd geometry (1e200 sform, 1e150 spacing) is refused here, for every format: the
+  // consumers (marching cubes, CGAL, rasterisers) run unbounded or die of SIGFPE on it.
+  require_plausible_affine(r.geometry.affine, r.file.empty() ? path.string() : r.file,
+                           f == Format::metaimage && r.affine_source == "header" ? "ElementSpacing/Offset/TransformMatrix"
+                           : f == Format::hdf5 ? "/image/affine" : r.affine_source);
+  return r;
 }
 
 template <class S>

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "image/image_io_internal.h"
@@ -209,6 +210,10 @@ RawVolume read_metaimage(const fs::path& path, bool with_data) {
   for (std::size_t c = 0; c < std::min<std::size_t>(n, 3); ++c) {
     PROHEART_REQUIRE(spacing[c] > 0, file, h.has("ElementSpacing") ? "ElementSpacing" : "ElementSize",
                      "spacing must be positive, got " << spacing[c]);
+    PROHEART_REQUIRE(plausible_spacing(spacing[c]), file, h.has("ElementSpacing") ? "ElementSpacing" : "ElementSize",
+                     "spacing " << spacing[c] << " mm: expected " << kMinSpacingMm << " to " << kMaxSpacingMm << " mm");
+    PROHEART_REQUIRE(plausible_coordinate(offset[c]), file, "Offset",
+                     "origin " << offset[c] << " mm: expected within +-" << kMaxCoordinateMm << " mm");
     for (std::size_t rr = 0; rr < std::min<std::size_t>(n, 3); ++rr)
       lps(static_cast<int>(rr), static_cast<int>(c)) = matrix[c * n + rr] * spacing[c];
     lps(static_cast<int>(c), 3) = offset[c];
@@ -238,8 +243,10 @@ RawVolume read_metaimage(const fs::path& path, bool with_data) {
                      "ElementDataFile", "file lists and patterns are not supported: '" << data_name << "'");
     data_path = fs::path(data_name).is_absolute() ? fs::path(data_name) : path.parent_path() / data_name;
     std::error_code ec;
-    PROHEART_REQUIRE(fs::is_regular_file(data_path, ec), file, "ElementDataFile",
+    PROHEART_REQUIRE(fs::exists(data_path, ec), file, "ElementDataFile",
                      "the data file " << data_path.string() << " does not exist");
+    PROHEART_REQUIRE(fs::is_regular_file(data_path, ec), file, "ElementDataFile",
+                     "the data file " << data_path.string() << " is not a regular file (a device, pipe or folder)");
   }
   const std::uint64_t size = file_size_of(data_path);
   if (h.has("HeaderSize") && data_path != path) {
@@ -247,6 +254,8 @@ RawVolume read_metaimage(const fs::path& path, bool with_data) {
     if (hs == -1) start = size >= bytes ? size - bytes : 0;  // data at the end of the file
     else {
       PROHEART_REQUIRE(hs >= 0 && hs == std::floor(hs), file, "HeaderSize", "expected -1 or a byte count, got " << hs);
+      PROHEART_REQUIRE(hs <= static_cast<double>(size), file, "HeaderSize",
+                       hs << " bytes to skip, but " << data_path.filename().string() << " holds only " << size);
       start = static_cast<std::uint64_t>(hs);
     }
   }

@@ -266,6 +266,10 @@ RawVolume read_nifti(const fs::path& path, bool with_data) {
     const bool positioned = znzseek(fp, static_cast<znz_off_t>(hc.vox_offset), SEEK_SET) >= 0;
     const std::size_t got = positioned ? znzread(r.bytes.data(), 1, r.bytes.size(), fp) : 0;
     znzclose(fp);
+    // zlib's gzread reports a damaged stream (bad CRC, bad deflate data) as -1, which znzread
+    // hands back as SIZE_MAX: that is corruption, not truncation.
+    PROHEART_REQUIRE(got <= r.bytes.size(), file, "data",
+                     "corrupt compressed data (gzip stream damaged: bad CRC or deflate data)");
     PROHEART_REQUIRE(got == r.bytes.size(), file, "data",
                      "truncated voxel data: " << got << " of " << hc.data_bytes << " bytes");
     if (nim->swapsize > 1 && nim->byteorder != nifti_short_order())

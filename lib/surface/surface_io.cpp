@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "surface/vtk_xml.h"
 
@@ -53,6 +54,9 @@ struct MeshBuilder {
   void add_vertex(double x, double y, double z, const std::string& field) {
     PROHEART_REQUIRE(std::isfinite(x) && std::isfinite(y) && std::isfinite(z), file, field,
                      "coordinates must be finite, got (" << x << ", " << y << ", " << z << ")");
+    PROHEART_REQUIRE(plausible_coordinate(x) && plausible_coordinate(y) && plausible_coordinate(z), file, field,
+                     "coordinates (" << x << ", " << y << ", " << z << ") mm: expected within +-" << kMaxCoordinateMm
+                                     << " mm (a corrupt or foreign file?)");
     v.insert(v.end(), {x, y, z});
   }
   TriMesh mesh() const {
@@ -304,6 +308,14 @@ TriMesh read_ply(const fs::path& path) {
     }
   }
   PROHEART_REQUIRE(format >= 0, file, "format", "header has no format line");
+  // Every row of an element takes at least one byte (an element without properties would take
+  // none, and is skipped): a count beyond the bytes left is a lie. (`element junk 1000000000000`
+  // without properties looped 10^12 times.)
+  for (const PlyElement& el : elements)
+    PROHEART_REQUIRE(static_cast<unsigned long long>(el.count) <= text.size() - std::min(pos, text.size()),
+                     file, "element " + el.name,
+                     "declares " << el.count << " " << el.name << " rows, but only " << text.size() - std::min(pos, text.size())
+                                 << " bytes follow the header (truncated or corrupt PLY)");
   MeshBuilder b{file, {}, {}};
   PlyCursor cur(file, text, pos, format);
   bool have_vertex = false;
@@ -326,6 +338,7 @@ TriMesh read_ply(const fs::path& path) {
     }
     if (el.name == "face") PROHEART_REQUIRE(ifc >= 0, file, "element face", "needs a list property vertex_indices");
     std::vector<double> row(el.props.size());
+    if (el.props.empty()) continue;
     for (long long r = 0; r < el.count; ++r) {
       cur.field = el.name + " " + std::to_string(r);
       poly.clear();
@@ -339,7 +352,11 @@ TriMesh read_ply(const fs::path& path) {
         PROHEART_REQUIRE(n >= 0 && n == std::floor(n) && n < 1e6, file, cur.field, "bad list length " << n);
         for (long long i = 0; i < static_cast<long long>(n); ++i) {
           const double x = cur.read(pr.type);
-          if (static_cast<int>(p) == ifc) poly.push_back(static_cast<long long>(x));
+          if (static_cast<int>(p) == ifc) {
+            PROHEART_REQUIRE(x >= 0 && x < 2147483648.0 && x == std::floor(x), file, cur.field + " (vertex_indices)",
+                             "bad vertex index " << x);
+            poly.push_back(static_cast<long long>(x));
+          }
         }
       }
       if (el.name == "vertex") b.add_vertex(row[ix], row[iy], row[iz], cur.field);

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/text.h"
 #include "core/log.h"
@@ -383,13 +384,27 @@ std::string read_block(ByteSource& src, const VtkFileContext& c, const std::stri
   const std::uint64_t nb = read_header_word(src, c, field);
   const std::uint64_t bs = read_header_word(src, c, field);
   const std::uint64_t last = read_header_word(src, c, field);
-  const std::uint64_t total = nb == 0 ? 0 : (nb - 1) * bs + (last ? last : bs);
-  if (total != expected)
-    throw InputError(c.file, field, "the compressed block holds " + std::to_string(total) + " bytes, expected " +
-                                        std::to_string(expected));
-  if (nb * c.header_size > src.available()) throw InputError(c.file, field, "truncated compressed header");
+  // The header is forged if its sizes do not add up exactly (computed without wrapping: a
+  // block count and size whose product wraps to `expected` would allocate 2^63-byte blocks),
+  // or declares more block sizes than the file has bytes.
+  if (nb > src.available() / c.header_size)
+    throw InputError(c.file, field, "truncated or forged compressed header: " + std::to_string(nb) +
+                                        " blocks declared, the data has room for at most " +
+                                        std::to_string(src.available() / c.header_size));
+  const unsigned __int128 total128 =
+      nb == 0 ? 0 : static_cast<unsigned __int128>(nb - 1) * bs + (last ? last : bs);
+  if (total128 != expected || (nb > 0 && last > bs))
+    throw InputError(c.file, field, "the compressed block header declares " + std::to_string(nb) + " blocks of " +
+                                        std::to_string(bs) + " bytes (last " + std::to_string(last) +
+                                        "), expected " + std::to_string(expected) + " bytes in all");
+  const std::uint64_t total = expected;
   std::vector<std::uint64_t> csize(nb);
-  for (auto& s : csize) s = read_header_word(src, c, field);
+  for (auto& s : csize) {
+    s = read_header_word(src, c, field);
+    if (s > src.available())
+      throw InputError(c.file, field, "a compressed block of " + std::to_string(s) + " bytes is declared, the data holds at most " +
+                                          std::to_string(src.available()));
+  }
   std::string out;
   out.reserve(total);
   for (std::uint64_t i = 0; i < nb; ++i) {
@@ -555,6 +570,7 @@ struct ParsedVtk {
     const Array a = read_array(*pts->kid("DataArray"), ctx, "Points", n, 3);
     Points P(static_cast<Eigen::Index>(n), 3);
     std::copy(a.v.begin(), a.v.end(), P.data());
+    require_plausible_points(P, ctx.file, "Points");
     return P;
   }
 
