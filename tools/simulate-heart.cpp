@@ -1,10 +1,13 @@
 // simulate-heart: electrophysiology of a heart model (Aliev-Panfilov monodomain or eikonal
-// activation) as described by a scene file; writes activation, repolarisation and APD maps and
-// u(t) as a time series (.h5 + .xdmf, ParaView) and a summary.json.
+// activation) and, when the scene asks, the electromechanics of a heartbeat (contraction,
+// visco-elastic myocardium, the cardiac cycle's phases), as described by a scene file; writes
+// activation, repolarisation and APD maps, u(t) and the motion as a time series (.h5 + .xdmf,
+// ParaView) and a summary.json.
 //
 // Sample runs:
 //   simulate-heart heart.h5 --scene beat.json --out run/
 //   simulate-heart heart.h5 --scene eikonal.json --out run-eik/ -v
+//   simulate-heart heart.h5 --scene cycle.json --out run-cycle/   ({"ep_model": "eikonal", "mechanics": "active"})
 //
 // Scene (JSON; every key optional, unknown keys are an error; the schema, its units, defaults and
 // validation live in lib/ep/scene.h):
@@ -30,11 +33,19 @@
 //                     {"type": "lbbb"}, {"type": "rbbb"}],
 //     "outputs": {"save_interval_ms": 5}   // 0: maps only
 //   }
-// Outputs in --out: ep.h5 + ep.xdmf (static fields activation_time_ms, repolarisation_time_ms,
-// apd_ms, -1 where the event did not happen; steps with u and V_mV), summary.json.
+// Mechanics (lib/mechanics/scene.h lists every key): "mechanics": "passive" | "active" or an
+// object (material, damping, integrator, dt_ms, sigma0_kPa, target_ef_percent, contractility),
+// "cycle": true | false or an object (valves or schedule, atrial/arterial pressures, Windkessel).
+// With mechanics the run is one heartbeat (duration_ms defaults to 800 ms).
+// Outputs in --out: without mechanics ep.h5 + ep.xdmf (static fields activation_time_ms,
+// repolarisation_time_ms, apd_ms, -1 where the event did not happen; steps with u and V_mV);
+// with mechanics beat.h5 + beat.xdmf (the same static fields; steps with displacement, cell field
+// sigma_c_kPa, and u, V_mV for Aliev-Panfilov) and cycle.csv (per step: phase, volumes,
+// pressures); summary.json.
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
@@ -48,7 +59,9 @@
 #include "ep/monodomain.h"
 #include "ep/scene.h"
 #include "io/heart_model_io.h"
+#include "io/report.h"
 #include "io/time_series.h"
+#include "mechanics/scene.h"
 #include "tool_main.h"
 
 using namespace proheart;
@@ -64,19 +77,25 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "Output folder (created)")->required();
   return tool_main(app, argc, argv, [&] {
     // 1. Scene: read and validated whole before anything is written.
-    const EpScene scene = parse_ep_scene(load_scene_json(scene_path), scene_path);
+    const nlohmann::json scene_json = load_scene_json(scene_path);
+    EpScene scene = parse_ep_scene(scene_json, scene_path, mechanics_scene_keys());
+    const MechanicsScene mech = parse_mechanics_scene(scene_json, scene_path);
+    const bool mechanics = mech.model != MechanicsModel::none;
+    if (mechanics && !scene_json.contains("duration_ms")) scene.duration_ms = 800;  // one heartbeat
+    PROHEART_REQUIRE(!(mech.model == MechanicsModel::active && scene.ep_model == EpModelKind::none), scene_path,
+                     "mechanics", "active mechanics need an activation: ep_model aliev-panfilov or eikonal");
     PROHEART_DEBUG("scene: " << scene.json.dump());
 
     // 2. Model and outputs.
     std::filesystem::create_directories(out_dir);
-    const std::filesystem::path out_h5 = std::filesystem::path(out_dir) / "ep.h5";
+    const std::filesystem::path out_h5 = std::filesystem::path(out_dir) / (mechanics ? "beat.h5" : "ep.h5");
     const std::filesystem::path out_json = std::filesystem::path(out_dir) / "summary.json";
-    require_not_an_input(out_h5, {model_path, scene_path});
-    require_not_an_input(out_json, {model_path, scene_path});
+    const std::filesystem::path out_csv = std::filesystem::path(out_dir) / "cycle.csv";
+    for (const auto& f : {out_h5, out_json, out_csv}) require_not_an_input(f, {model_path, scene_path});
     HeartModel model = read_heart_model(model_path);
     const TetMesh& mesh = model.mesh;
     PROHEART_INFO("read " << model_path << ": " << mesh.point_count() << " nodes, " << mesh.tet_count() << " tets");
-    if (scene.ep_model == EpModelKind::none) {
+    if (scene.ep_model == EpModelKind::none && !mechanics) {
       std::cout << "simulate-heart: ep_model none: nothing built, nothing written\n";
       return 0;
     }
@@ -84,6 +103,8 @@ int main(int argc, char** argv) {
     // 3. What the scene builds on this model: parameters, stimuli, pathologies, calibration.
     const EpSetup setup = build_ep_setup(scene, mesh, model.surfaces, model.labels, model.fibres, model_path);
     json summary = ep_setup_summary(setup);
+    std::vector<std::vector<float>> ep_frames;  // u frames of an Aliev-Panfilov run, for the beat series
+    std::vector<double> ep_frame_times;
 
     // 4. Run and write.
     Eigen::VectorXd act(mesh.point_count()), rep = Eigen::VectorXd::Constant(mesh.point_count(), -1),
@@ -92,17 +113,21 @@ int main(int argc, char** argv) {
     std::unique_ptr<TimeSeriesWriter> writer;
     json meta = {{"tool", "simulate-heart"}, {"model", model_path}, {"scene", scene.json},
                  {"units", {{"time", "ms"}, {"V", "mV"}, {"u", "dimensionless"}}}};
-    if (scene.ep_model == EpModelKind::eikonal) {
+    if (scene.ep_model == EpModelKind::none) {
+      act.setConstant(-1);
+    } else if (scene.ep_model == EpModelKind::eikonal) {
       PROHEART_INFO("built: eikonal activation (fast marching, anisotropic), " << setup.stimuli.built.size()
                                                                                 << " sites/pathologies");
       const auto R = eikonal_activation(mesh, setup.eikonal, model_path);
       for (Eigen::Index i = 0; i < act.size(); ++i) act[i] = R.activation_ms[i];
       summary["wall_ms"] = R.wall_ms;
-      writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
-      TimeStep st;
-      st.time_ms = 0;
-      st.point_fields["activation_time_ms"] = act;
-      writer->append(st);
+      if (!mechanics) {
+        writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+        TimeStep st;
+        st.time_ms = 0;
+        st.point_fields["activation_time_ms"] = act;
+        writer->append(st);
+      }
     } else {
       const MonodomainParams& mp = setup.monodomain;
       const MonodomainSolver solver(mesh, mp, model_path);
@@ -118,8 +143,13 @@ int main(int argc, char** argv) {
       summary["steps"] = R.steps;
       summary["wall_ms"] = R.wall_ms;
       meta["summary_partial"] = summary;
-      writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
-      for (std::size_t f = 0; f < R.frames_u.size(); ++f) {
+      if (mechanics) {
+        ep_frames = R.frames_u;
+        ep_frame_times = R.frame_times_ms;
+      } else {
+        writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+      }
+      for (std::size_t f = 0; !mechanics && f < R.frames_u.size(); ++f) {
         TimeStep st;
         st.time_ms = R.frame_times_ms[f];
         const Eigen::VectorXd u = frame_vector(R.frames_u[f]);
@@ -127,10 +157,67 @@ int main(int argc, char** argv) {
         st.point_fields["V_mV"] = u_to_mV(u, mp.units);
         writer->append(st);
       }
-      if (R.frames_u.empty()) {
+      if (!mechanics && R.frames_u.empty()) {
         TimeStep st;
         st.point_fields["activation_time_ms"] = act;
         writer->append(st);
+      }
+    }
+    // 5. Mechanics: the beat driven by the activation, streamed into the series.
+    json cycle_json;
+    CsvTable cycle_table;
+    if (mechanics) {
+      DepolarisationIntervals iv;
+      if (scene.ep_model == EpModelKind::aliev_panfilov) {
+        iv.activation_ms.assign(act.data(), act.data() + act.size());
+        iv.repolarisation_ms.assign(rep.data(), rep.data() + rep.size());
+        iv.source = "aliev-panfilov (threshold crossings of u)";
+      } else {
+        iv = intervals_from_activation(std::vector<double>(act.data(), act.data() + act.size()), scene.apd_ms);
+      }
+      HeartGeometry heart;
+      heart.mesh = &mesh;
+      heart.surfaces = model.surfaces;
+      heart.source = model_path;
+      meta["units"]["displacement"] = "mm";
+      meta["units"]["sigma_c_kPa"] = "kPa";
+      writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+      const bool with_u = !ep_frames.empty();
+      const ApUnits units = setup.monodomain.units;
+      auto frame = [&](const BeatFrame& f) {
+        TimeStep st;
+        st.time_ms = f.time_ms;
+        st.displacement = f.displacement;
+        st.cell_fields["sigma_c_kPa"] = Eigen::Map<const Eigen::VectorXd>(f.sigma_kPa.data(), static_cast<Eigen::Index>(f.sigma_kPa.size()));
+        if (with_u) {  // the EP frame nearest in time (both are saved every outputs.save_interval_ms)
+          std::size_t k = 0;
+          for (std::size_t j = 1; j < ep_frame_times.size(); ++j)
+            if (std::abs(ep_frame_times[j] - f.time_ms) < std::abs(ep_frame_times[k] - f.time_ms)) k = j;
+          const Eigen::VectorXd u = frame_vector(ep_frames[k]);
+          st.point_fields["u"] = u;
+          st.point_fields["V_mV"] = u_to_mV(u, units);
+        }
+        writer->append(st);
+      };
+      const MechanicsRun mr = run_mechanics_scene(mech, heart, model.fibres, model.labels, model.aha, iv,
+                                                  scene.duration_ms, scene.save_interval_ms, frame);
+      summary["mechanics"] = mr.summary;
+      for (const auto& b : mr.built) summary["built"].push_back(b);
+      cycle_json = beat_record_json(mr.beat);
+      writer->set_metadata("cycle", cycle_json);
+      cycle_table.header = {"time_ms"};
+      cycle_table.columns = {mr.beat.times_ms};
+      for (const char* side : {"lv", "rv"}) {
+        const std::string s2 = side;
+        if (!cycle_json.contains(s2 + "_volume_mL")) continue;
+        std::vector<double> phase;
+        for (const auto& p : (s2 == "lv" ? mr.beat.lv_phase : mr.beat.rv_phase)) phase.push_back(static_cast<int>(p));
+        for (const char* k : {"_volume_mL", "_pressure_mmHg", "_arterial_mmHg"}) {
+          cycle_table.header.push_back(s2 + k);
+          cycle_table.columns.push_back(cycle_json[s2 + k].get<std::vector<double>>());
+        }
+        cycle_table.header.push_back(s2 + "_phase");  // 0 filling, 1 isovol. contraction, 2 ejection, 3 isovol. relaxation
+        cycle_table.columns.push_back(phase);
       }
     }
     const ActivationStats stats = activation_stats(std::span<const double>(act.data(), static_cast<std::size_t>(act.size())));
@@ -142,6 +229,7 @@ int main(int argc, char** argv) {
     writer->set_static_field("apd_ms", apd);
     writer->set_metadata("summary", summary);
     writer->close();
+    if (mechanics) write_csv(cycle_table, out_csv);
     {
       AtomicFile af(out_json);
       std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
@@ -156,7 +244,18 @@ int main(int argc, char** argv) {
                 << summary.value("r", 0.0) << ", CV target " << setup.cv_mm_per_ms << " / "
                 << setup.cv_across_mm_per_ms << " mm/ms: ";
     std::cout << stats.activated << "/" << mesh.point_count() << " nodes activated, total activation time "
-              << summary["total_activation_time_ms"].get<double>() << " ms -> " << out_h5.string() << '\n';
+              << summary["total_activation_time_ms"].get<double>() << " ms";
+    if (mechanics) {
+      const json& m = summary["mechanics"];
+      std::cout << "; mechanics " << m["model"].get<std::string>() << " (" << m["integrator"].get<std::string>() << ", dt "
+                << m["dt_ms"].get<double>() << " ms, sigma0 " << m["sigma0_kPa"].get<double>() << " kPa)";
+      if (m.contains("lv"))
+        std::cout << ": LV EF " << m["lv"]["ef_percent"].get<double>() << " % (EDV " << m["lv"]["edv_mL"].get<double>()
+                  << " mL, peak " << m["lv"]["peak_pressure_mmHg"].get<double>() << " mmHg)";
+      if (m.contains("rv")) std::cout << ", RV EF " << m["rv"]["ef_percent"].get<double>() << " %";
+      std::cout << " in " << m["wall_ms"].get<double>() / 1000 << " s";
+    }
+    std::cout << " -> " << out_h5.string() << '\n';
     return 0;
   });
 }

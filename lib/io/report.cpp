@@ -266,6 +266,61 @@ nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, 
     figs.push_back({"volumes.png", "LV and RV cavity volumes (endocardium closed at the base); ED = largest, ES = "
                                    "smallest LV volume. LV EF " + fmt(a.lv.ef_percent, 1) + " %."});
   }
+  // Pressure-volume loops of a simulated cycle.
+  if (o.cycle) {
+    const nlohmann::json& c = *o.cycle;
+    auto arr = [&](const std::string& key) {
+      PROHEART_REQUIRE(c.contains(key) && c[key].is_array(), "series", "cycle." + key, "expected an array of numbers");
+      std::vector<double> v;
+      for (const auto& x : c[key]) {
+        PROHEART_REQUIRE(x.is_number(), "series", "cycle." + key, "expected numbers");
+        v.push_back(x.get<double>());
+      }
+      return v;
+    };
+    const std::vector<double> ct = arr("times_ms");
+    PROHEART_REQUIRE(ct.size() >= 2, "series", "cycle.times_ms", "expected at least 2 steps");
+    auto at = [&](const std::vector<double>& y, double time) {  // linear interpolation in the record
+      auto it = std::lower_bound(ct.begin(), ct.end(), time);
+      if (it == ct.begin()) return y.front();
+      if (it == ct.end()) return y.back();
+      const std::size_t k = static_cast<std::size_t>(it - ct.begin());
+      const double w = (time - ct[k - 1]) / (ct[k] - ct[k - 1]);
+      return (1 - w) * y[k - 1] + w * y[k];
+    };
+    CsvTable pv{{"time_ms"}, {t}};
+    LinePlot p;
+    p.title = "Pressure-volume loops";
+    p.x_label = "Volume (ml)";
+    p.y_label = "Cavity pressure (mmHg)";
+    for (const char* side : {"lv", "rv"}) {
+      const std::string sd = side;
+      if (!c.contains(sd + "_pressure_mmHg")) continue;
+      const std::vector<double> pc = arr(sd + "_pressure_mmHg"), vc = arr(sd + "_volume_mL");
+      PROHEART_REQUIRE(pc.size() == ct.size() && vc.size() == ct.size(), "series", "cycle." + sd + "_pressure_mmHg",
+                       "expected one value per step (" << ct.size() << ")");
+      const std::vector<double>& vol = sd == "lv" ? a.lv_volume_mm3 : a.rv_volume_mm3;
+      if (vol.empty()) continue;
+      std::vector<double> pf;
+      for (double time : t) pf.push_back(at(pc, time));
+      pv.header.push_back(sd + "_volume_ml");
+      pv.columns.push_back(to_ml(vol));
+      pv.header.push_back(sd + "_pressure_mmHg");
+      pv.columns.push_back(pf);
+      const Rgb col = sd == "lv" ? kRed : kBlue;
+      p.series.push_back({sd == "lv" ? "LV (report volume)" : "RV (report volume)", to_ml(vol), pf, col, false, true});
+      p.series.push_back({sd == "lv" ? "LV (simulation, every step)" : "RV (simulation, every step)", vc, pc, col, true,
+                          false});
+    }
+    if (!p.series.empty()) {
+      write_csv(pv, dir / "pressure_volume.csv");
+      write_line_plot(p, dir / "pv_loop.png");
+      data_files.push_back("pressure_volume.csv");
+      figs.push_back({"pv_loop.png", "Pressure-volume loops of the simulated cycle: the cycle's cavity pressure at "
+                                     "each frame against the volume measured by this report (dots), and the "
+                                     "simulation's own volume and pressure at every step (dashed)."});
+    }
+  }
   // Rotation and radial contraction.
   {
     CsvTable rot{{"time_ms"}, {t}}, rad{{"time_ms"}, {t}};

@@ -64,12 +64,18 @@ struct HeartReportOptions {
   nlohmann::json metadata = nlohmann::json::object();         ///< stored in report.json ("metadata")
   const nlohmann::json* truth = nullptr;                      ///< phantom truth, or null
   std::string truth_file;
+  /// A simulated cardiac cycle's per-step record (the series' metadata "cycle", written by
+  /// simulate-heart: times_ms, lv/rv_volume_mL, lv/rv_pressure_mmHg), or null. With it the report
+  /// adds the pressure-volume loops (pv_loop.png, pressure_volume.csv): the cycle's pressure at
+  /// each frame against the volume measured here, beside the simulation's own per-step loop.
+  const nlohmann::json* cycle = nullptr;
 };
 
 /// Writes into `dir` (which must exist): report.json (to_json(a) + metadata + truth
 /// comparison), volumes.csv, rotation.csv, radial.csv, thickness.csv, strain.csv (when computed),
 /// volumes.png, rotation.png, radial.png, thickness.png, strain.png, strain_segments.png (when
-/// computed), report.html. Returns the report JSON.
+/// computed), pv_loop.png and pressure_volume.csv (with options.cycle), report.html. Returns
+/// the report JSON. InputError (field "cycle.<key>") for a cycle record of the wrong shape.
 nlohmann::json write_heart_report(const MotionAnalysis& a, const std::filesystem::path& dir,
                                   const HeartReportOptions& options = {});
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <optional>
 
@@ -40,6 +41,9 @@ struct Ventricle {
   CyclePhase phase = CyclePhase::filling;
   double volume = 0;          ///< at the current configuration (mm^3)
   Eigen::VectorXd grad;       ///< 3N dV/dx at the current configuration
+  Eigen::VectorXd load;       ///< 3N force of a unit pressure (mm^2): endocardium + valve plane
+  Triangles wall;             ///< the endocardium oriented out of the cavity (into the wall)
+  std::vector<std::pair<int, double>> annulus;  ///< base nodes carrying the valve plane's load, weights sum 1
   double pressure = 0;        ///< cavity pressure (kPa)
   double arterial = 0;        ///< Windkessel state p_a (kPa)
   double held_volume = 0;     ///< target of an isovolumetric phase
@@ -72,7 +76,54 @@ Eigen::VectorXd flat(const Points& G) {
 
 void measure(Ventricle& v, const Points& P) {
   v.grad = flat(cavity_volume_gradient(P, v.topo, &v.volume));
+  // The pressure on the endocardium, and the equal and opposite load of the closed valve plane
+  // carried by the basal ring around the opening: no net force on the heart.
+  v.load = Eigen::VectorXd::Zero(v.grad.size());
+  add_pressure_forces(P, v.wall, 1.0, v.load);
+  Vec3 net = Vec3::Zero();
+  for (Eigen::Index i = 0; i < P.rows(); ++i) net += v.load.segment<3>(3 * i);
+  for (const auto& [node, w] : v.annulus) v.load.segment<3>(3 * node) -= w * net;
 }
+
+Triangles flipped(const Triangles& F) {
+  Triangles W = F;
+  W.col(1) = F.col(2);
+  W.col(2) = F.col(1);
+  return W;
+}
+
+/// The base nodes within 1.5 times the opening's radius of its centre (at rest), weighted by
+/// their share of the base area: where the valve plane's load goes. Falls back to the rim of
+/// the opening when the model has no base surface.
+std::vector<std::pair<int, double>> annulus_weights(const Points& X, const CavityTopology& topo,
+                                                    const Triangles* base) {
+  std::vector<std::pair<int, double>> w;
+  std::map<int, double> area;
+  for (const auto& loop : topo.loops) {
+    Vec3 c = Vec3::Zero();
+    for (int v : loop) c += X.row(v).transpose();
+    c /= static_cast<double>(loop.size());
+    double r = 0;
+    for (int v : loop) r = std::max(r, (X.row(v).transpose() - c).norm());
+    if (base) {
+      for (Eigen::Index t = 0; t < base->rows(); ++t) {
+        const Vec3 a = X.row((*base)(t, 0)).transpose(), b = X.row((*base)(t, 1)).transpose(),
+                   d = X.row((*base)(t, 2)).transpose();
+        const double A = 0.5 * (b - a).cross(d - a).norm();
+        for (int j = 0; j < 3; ++j)
+          if ((X.row((*base)(t, j)).transpose() - c).norm() <= 1.5 * r) area[(*base)(t, j)] += A / 3;
+      }
+    }
+  }
+  if (area.empty())
+    for (const auto& loop : topo.loops)
+      for (int v : loop) area[v] += 1.0;
+  double total = 0;
+  for (const auto& [n, a] : area) total += a;
+  for (const auto& [n, a] : area) w.emplace_back(n, a / total);
+  return w;
+}
+
 
 }  // namespace
 
@@ -103,6 +154,7 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     lv.name = "lv";
     lv.circuit = cycle.lv;
     lv.topo = cavity_topology(heart.surfaces.at("lv_endo"), "lv_endo");
+    lv.wall = flipped(heart.surfaces.at("lv_endo"));
     vents.push_back(std::move(lv));
     if (heart.surfaces.count("rv_endo") && heart.surfaces.at("rv_endo").rows() > 0) {
       check_circuit(cycle.rv, "scene", "cycle.rv");
@@ -110,6 +162,7 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
       rv.name = "rv";
       rv.circuit = cycle.rv;
       rv.topo = cavity_topology(heart.surfaces.at("rv_endo"), "rv_endo");
+      rv.wall = flipped(heart.surfaces.at("rv_endo"));
       vents.push_back(std::move(rv));
     }
     if (cycle.mode == CycleParams::Mode::schedule)
@@ -163,6 +216,8 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
 
   // Start: the equilibrium under the atrial pressures (preload), or rest.
   Points P = mesh.points;
+  const Triangles* base = heart.surfaces.count("base") ? &heart.surfaces.at("base") : nullptr;
+  for (auto& v : vents) v.annulus = annulus_weights(P, v.topo, base);
   for (auto& v : vents) {
     measure(v, P);
     v.pressure = v.circuit.atrial_kPa;
@@ -170,12 +225,19 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   }
   Eigen::VectorXd F0 = Eigen::VectorXd::Zero(nd);
   if (!vents.empty() && cycle.preload) {
-    for (const auto& v : vents) F0 += v.pressure * v.grad;
-    std::vector<double> none;
-    const Eigen::VectorXd U0 = stepper.solve_static(F0, {}, none);
+    // The pressures follow the wall: a few passes reach the loaded equilibrium.
+    Eigen::VectorXd U0;
+    for (int pass = 0; pass < 4; ++pass) {
+      F0.setZero();
+      for (const auto& v : vents) F0 += v.pressure * v.load;
+      std::vector<double> none;
+      U0 = stepper.solve_static(F0, {}, none);
+      P = mesh.points + U0.reshaped<Eigen::RowMajor>(mesh.point_count(), 3);
+      for (auto& v : vents) measure(v, P);
+    }
+    F0.setZero();
+    for (const auto& v : vents) F0 += v.pressure * v.load;
     stepper.start(0.0, U0, {}, F0);
-    P = stepper.positions();
-    for (auto& v : vents) measure(v, P);
   }
   record(0.0);
   save(0.0);
@@ -205,21 +267,21 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     for (auto& v : vents) {
       v.coupling = -1;
       switch (v.phase) {
-        case CyclePhase::filling: F += v.circuit.atrial_kPa * v.grad; break;
+        case CyclePhase::filling: F += v.circuit.atrial_kPa * v.load; break;
         case CyclePhase::isovolumetric_contraction:
         case CyclePhase::isovolumetric_relaxation:
           v.coupling = static_cast<int>(couplings.size());
-          couplings.push_back({v.grad, 0.0, v.held_volume - v.volume});
+          couplings.push_back({v.grad, v.load, 0.0, v.held_volume - v.volume});
           break;
         case CyclePhase::ejection:
           if (!v.circuit.windkessel) {
-            F += v.circuit.arterial_kPa * v.grad;
+            F += v.circuit.arterial_kPa * v.load;
           } else {
             const auto& c = v.circuit;
             v.kappa = 1.0 / (c.compliance_mm3_per_kPa / dt + 1.0 / c.resistance_kPa_ms_per_mm3);
             const double zk = v.kappa + c.impedance_kPa_ms_per_mm3;
             v.coupling = static_cast<int>(couplings.size());
-            couplings.push_back({v.grad, dt / zk, v.kappa * c.compliance_mm3_per_kPa * v.arterial / zk});
+            couplings.push_back({v.grad, v.load, dt / zk, v.kappa * c.compliance_mm3_per_kPa * v.arterial / zk});
           }
           break;
       }
@@ -258,6 +320,16 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
       }
     }
     record(t1);
+    if (log_level() == LogLevel::debug && std::fmod(t1 + 0.5 * dt, 10.0) < dt) {
+      std::ostringstream os;
+      os << "mechanics: t = " << t1 << " ms";
+      for (const auto& v : vents)
+        os << "; " << v.name << " " << phase_name(v.phase) << " V " << v.volume / 1000 << " mL p "
+           << v.pressure / kPaPerMmHg << " mmHg (arterial " << v.arterial / kPaPerMmHg << ")";
+      os << "; mean sigma_c " << R.mean_sigma_kPa.back() << " kPa, max |u| " << stepper.displacement().cwiseAbs().maxCoeff()
+         << " mm";
+      PROHEART_DEBUG(os.str());
+    }
     save(t1);
     if (settings.progress) progress.update(static_cast<std::size_t>(k + 1));
     if (settings.stop_after_lv_ejection && !vents.empty() &&
@@ -267,6 +339,8 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   if (settings.progress) progress.finish();
   R.steps = stepper.steps();
   R.factorisations = stepper.factorisations();
+  R.steps_with_inverted_tets = stepper.steps_with_inverted_tets();
+  R.max_inverted_tets = stepper.max_inverted_tets();
   auto ef = [](const std::vector<double>& V) {
     if (V.empty()) return 0.0;
     const double hi = *std::max_element(V.begin(), V.end()), lo = *std::min_element(V.begin(), V.end());

@@ -13,9 +13,17 @@
 // pressure exceeds the arterial pressure; -> isovolumetric relaxation when the flow reverses
 // again (the volume starts to rise); -> filling when the pressure falls below the atrial one.
 // Mode "schedule" (the seed's first version, an ECG-like timing): the phases start at given
-// times. Basal springs (the valve annuli) hold the base; the cavity volumes are those of
-// lib/analysis (endocardium closed at the base by a fan cap), so the report measures the same
-// volumes. Pressures are in kPa (1 mmHg = 0.133322 kPa).
+// times. The cavity volumes are those of lib/analysis (endocardium closed at the base by a fan
+// cap over each valve opening), so the report measures the same volumes. The cavity pressure
+// pushes on the endocardium, and the closed valve plane's equal and opposite load is carried by
+// the basal ring around the opening (the base nodes within 1.5 opening radii, by area): the
+// pressure exerts no net force on the heart. (Pushing only on the open endocardium drives the
+// whole heart toward the apex against the basal springs, 27 N at 100 mmHg on the sample heart;
+// loading the rim of the opening with the cap's share of dV/dx concentrates that load on one
+// line of nodes: both invert basal tets.) The isovolumetric constraint uses the exact dV/dx.
+// Pressures are in kPa (1 mmHg = 0.133322 kPa).
+//
+// Basal springs (the seed's fibrous valve structure) hold the base.
 //
 // Windkessel (per ventricle, optional): 3 elements, characteristic impedance Zc, peripheral
 // resistance R, compliance C; outflow Q = -dV/dt (mm^3/ms), arterial pressure p_a:
@@ -110,6 +118,7 @@ struct BeatResult {
   std::vector<std::pair<double, std::string>> transitions;
   long steps = 0;
   int factorisations = 0;
+  long steps_with_inverted_tets = 0, max_inverted_tets = 0;  ///< tolerated inversions (corotational)
   double wall_ms = 0;
   double lv_ef_percent = 0, rv_ef_percent = 0;          ///< (max V - min V) / max V over the beat
   std::string describe;                                 ///< the stepper's describe()

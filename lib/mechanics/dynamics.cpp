@@ -1,5 +1,6 @@
 #include "mechanics/dynamics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -63,6 +64,10 @@ DynamicsStepper::DynamicsStepper(const TetMesh& mesh, const DynamicsParams& para
   check_positive(p_.rayleigh_alpha_per_ms, source, "rayleigh_alpha_per_ms", true);
   check_positive(p_.rayleigh_beta_ms, source, "rayleigh_beta_ms", true);
   check_positive(p_.dt_ms, source, "dt_ms", false);
+  check_positive(p_.length_dependence, source, "length_dependence", true);
+  PROHEART_REQUIRE(std::isfinite(p_.max_inverted_fraction) && p_.max_inverted_fraction >= 0 &&
+                       p_.max_inverted_fraction <= 0.01,
+                   source, "max_inverted_fraction", "must be in [0, 0.01], got " << p_.max_inverted_fraction);
   const Eigen::Index n = mesh.point_count();
   PROHEART_REQUIRE(p_.spring_stiffness.size() == 0 || p_.spring_stiffness.size() == n, source,
                    "spring_stiffness", "expected " << n << " values, got " << p_.spring_stiffness.size());
@@ -112,7 +117,21 @@ Eigen::VectorXd DynamicsStepper::active_forces(const std::vector<double>& sigma)
   Eigen::VectorXd F = Eigen::VectorXd::Zero(3 * mesh_->point_count());
   PROHEART_REQUIRE(p_.elasticity.fibres.rows() == mesh_->tet_count(), source_, "fibres",
                    "an active stress needs one fibre per tet");
-  add_active_stress_forces(*mesh_, geo_, p_.elasticity.fibres, sigma, F,
+  const std::vector<double>* s = &sigma;
+  std::vector<double> scaled;
+  if (p_.length_dependence > 0) {
+    scaled = sigma;
+    for (Eigen::Index t = 0; t < mesh_->tet_count(); ++t) {
+      const auto ts = static_cast<std::size_t>(t);
+      if (scaled[ts] == 0) continue;
+      Mat3 Fd = Mat3::Identity();
+      for (int i = 0; i < 4; ++i) Fd += U_.segment<3>(3 * mesh_->tets(t, i)) * geo_.grad[ts].row(i);
+      const double lambda = (Fd * p_.elasticity.fibres.row(t).transpose()).norm();
+      scaled[ts] *= std::clamp(1.0 + p_.length_dependence * (lambda - 1.0), 0.0, 2.0);
+    }
+    s = &scaled;
+  }
+  add_active_stress_forces(*mesh_, geo_, p_.elasticity.fibres, *s, F,
                            p_.corotational && !rotations_.empty() ? &rotations_ : nullptr);
   return F;
 }
@@ -144,7 +163,14 @@ void DynamicsStepper::start(double t_ms, const Eigen::VectorXd& U0, const Eigen:
   // the first two steps are taken by Newmark (second order, unconditionally stable), factored
   // for that once.
   impl_->start_steps = 0;
-  if (p_.scheme == TimeScheme::houbolt && (0.5 * dt * dt * A_).cwiseAbs().maxCoeff() > 1e-9) {
+  // Out of equilibrium: the unbalanced force M A0 is more than 1e-3 of the load (or, without a
+  // load, any acceleration that moves a node by more than 1e-9 mm in a step).
+  const double unbalanced = mdiag_.cwiseProduct(A_).cwiseAbs().maxCoeff();
+  const double load = F0.size() ? F0.cwiseAbs().maxCoeff() : 0.0;
+  PROHEART_DEBUG("mechanics: start: unbalanced force " << unbalanced << " mN against a load of " << load << " mN");
+  const bool out_of_equilibrium =
+      load > 0 ? unbalanced > 1e-3 * load : (0.5 * dt * dt * A_).cwiseAbs().maxCoeff() > 1e-9;
+  if (p_.scheme == TimeScheme::houbolt && out_of_equilibrium) {
     impl_->start_steps = 2;
     if (!impl_->newmark) {
       impl_->newmark = factor_effective(4.0 / (dt * dt), 2.0 / dt, "newmark (houbolt's start)");
@@ -169,7 +195,8 @@ Eigen::VectorXd DynamicsStepper::solve_static(const Eigen::VectorXd& F, const st
   }
   Eigen::MatrixXd B(nd, 1 + static_cast<Eigen::Index>(couplings.size())), X;
   B.col(0) = F.size() ? F : Eigen::VectorXd::Zero(nd);
-  for (std::size_t j = 0; j < couplings.size(); ++j) B.col(1 + static_cast<Eigen::Index>(j)) = couplings[j].g;
+  for (std::size_t j = 0; j < couplings.size(); ++j)
+    B.col(1 + static_cast<Eigen::Index>(j)) = couplings[j].h.size() ? couplings[j].h : couplings[j].g;
   impl_->statics->solve(B, X);
   Eigen::VectorXd U;
   pressures = couple(couplings, X, Eigen::VectorXd::Zero(nd), U);
@@ -208,8 +235,9 @@ std::vector<double> DynamicsStepper::step(const Eigen::VectorXd& F, const std::v
   if (beta > 0) b += beta * (K_ * wc);
   rhs.col(0) = b;
   for (std::size_t j = 0; j < couplings.size(); ++j) {
-    PROHEART_ASSERT(couplings[j].g.size() == nd, "coupling gradient of size " << couplings[j].g.size());
-    rhs.col(1 + static_cast<Eigen::Index>(j)) = couplings[j].g;
+    const auto& c = couplings[j];
+    PROHEART_ASSERT(c.g.size() == nd && (c.h.size() == 0 || c.h.size() == nd), "coupling of size " << c.g.size());
+    rhs.col(1 + static_cast<Eigen::Index>(j)) = c.h.size() ? c.h : c.g;
   }
   (impl_->start_steps > 0 ? impl_->newmark : impl_->effective)->solve(rhs, impl_->sol);
   Eigen::VectorXd U1;
@@ -226,7 +254,29 @@ std::vector<double> DynamicsStepper::step(const Eigen::VectorXd& F, const std::v
     if (!std::isfinite(p)) fail("non-finite cavity pressure");
   double min_ratio = 1;
   const long inverted = count_inverted_tets(*mesh_, geo_, U1, &min_ratio);
-  if (inverted > 0) fail(std::to_string(inverted) + " inverted tet(s)");
+  const double tolerated = p_.corotational ? p_.max_inverted_fraction * static_cast<double>(mesh_->tet_count()) : 0.0;
+  if (inverted > 0) {
+    // Name the first one and where it is, so the user can look at the mesh there.
+    for (Eigen::Index t = 0; t < mesh_->tet_count(); ++t) {
+      Vec3 x[4];
+      for (int i = 0; i < 4; ++i)
+        x[i] = mesh_->points.row(mesh_->tets(t, i)).transpose() + U1.segment<3>(3 * mesh_->tets(t, i));
+      if ((x[1] - x[0]).cross(x[2] - x[0]).dot(x[3] - x[0]) > 0) continue;
+      const Vec3 c = 0.25 * (mesh_->points.row(mesh_->tets(t, 0)) + mesh_->points.row(mesh_->tets(t, 1)) +
+                             mesh_->points.row(mesh_->tets(t, 2)) + mesh_->points.row(mesh_->tets(t, 3)))
+                                .transpose();
+      std::ostringstream os;
+      os << inverted << " inverted tet(s), the first tet " << t << " at (" << c.transpose() << ") mm";
+      if (static_cast<double>(inverted) > tolerated) fail(os.str());
+      if (inverted_steps_ == 0)
+        PROHEART_WARN("mechanics: step " << steps_ + 1 << " (t = " << t1 << " ms): " << os.str()
+                                         << " (tolerated: corotational, at most " << p_.max_inverted_fraction
+                                         << " of the tets; counted in the summary)");
+      ++inverted_steps_;
+      max_inverted_ = std::max(max_inverted_, inverted);
+      break;
+    }
+  }
   if (!newmark) {
     V_ = (11.0 * U1 - 18.0 * U_ + 9.0 * Um1_ - 2.0 * Um2_) / (6.0 * dt);
     A_ = (2.0 * U1 - 5.0 * U_ + 4.0 * Um1_ - Um2_) / (dt * dt);

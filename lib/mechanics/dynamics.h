@@ -8,13 +8,14 @@
 // transversely isotropic stiffness (fem/elasticity.h) plus springs that pull chosen nodes back
 // to their rest position (the valve annuli), F_active the nodal loads of the contraction stress
 // sigma_c f f^T. Each step may couple cavities through their pressure p_j (kPa), an unknown of
-// the step: the load p_j g_j (g_j = dV_j/dx, so p g is the pressure's force) and one scalar
-// equation per cavity, g_j . (U_{n+1} - U_n) + c_j p_j = d_j:
+// the step: the load p_j h_j (h_j the force of a unit pressure on the cavity's wall; by default
+// g_j = dV_j/dx, the pressure's force on a closed cavity) and one scalar equation per cavity,
+// g_j . (U_{n+1} - U_n) + c_j p_j = d_j:
 //   c = 0, d = V_target - V_n     isovolumetric phase: p is the Lagrange multiplier (the cavity
 //                                 pressure that holds the volume, as the seed estimates it)
 //   c > 0                         a Windkessel written implicitly (see mechanics/cycle.h)
 // The pressures are solved through the Schur complement of the factored effective matrix:
-// U = Y + sum_j p_j W_j with A Y = b, A W_j = g_j (one multi-column solve), then a k by k
+// U = Y + sum_j p_j W_j with A Y = b, A W_j = h_j (one multi-column solve), then a k by k
 // system. So the constraint set can change from phase to phase with no refactorisation: the
 // effective matrix is factored once per run, and again only if dt changes.
 //
@@ -56,6 +57,18 @@ struct DynamicsParams {
   TimeScheme scheme = TimeScheme::houbolt;
   double dt_ms = 1.0;                 ///< time step (ms, > 0)
   bool corotational = false;          ///< per-tet rotation removed before the linear law
+  /// Length dependence beta of the active stress: sigma_c is scaled by
+  /// clamp(1 + beta (lambda_f - 1), 0, 2), lambda_f = |F f| the tet's fibre stretch (the
+  /// Frank-Starling length-tension relation; Hunter, McCulloch & ter Keurs 1998 use 1.45).
+  /// 0: the seed's law, the stress independent of the fibre length.
+  double length_dependence = 0.0;
+  /// Corotational only: the fraction of tets (in [0, 0.01]) that may be inverted at a step
+  /// before the run stops. The corotational force of an inverted tet (polar decomposition with
+  /// the sign fixed) pushes it back, so an isolated sliver of a coarse mesh (a flat tet at the
+  /// RV's basal corner, one tet through the wall) can invert for a few steps and recover; each
+  /// such step is counted and the first one logged with its place. Linear elasticity has no
+  /// such restoring force: there any inverted tet stops the run.
+  double max_inverted_fraction = 0.0;
   /// #N per-node stiffness (mN/mm = kPa mm, >= 0) of a spring to the node's rest position, or
   /// empty (no springs). Without springs nothing holds the rigid motions but inertia.
   Eigen::VectorXd spring_stiffness;
@@ -64,6 +77,10 @@ struct DynamicsParams {
 /// One cavity's coupling for a step (see the file comment).
 struct CavityCoupling {
   Eigen::VectorXd g;  ///< 3N: dV/dx at the current configuration (mm^2), interleaved dofs
+  /// 3N: the nodal force of a unit pressure (mm^2), or empty: g. A heart's cavity pressure acts
+  /// on its endocardium only (the valve plane is not tissue), so its h is the endocardium's
+  /// area vectors while g, the volume's gradient, also moves with the cap over the base.
+  Eigen::VectorXd h;
   double c = 0;       ///< compliance of the coupling (mm^3/kPa, >= 0); 0 = volume held
   double d = 0;       ///< right side (mm^3)
 };
@@ -83,8 +100,11 @@ class DynamicsStepper {
   void start(double t_ms, const Eigen::VectorXd& U0 = {}, const Eigen::VectorXd& V0 = {},
              const Eigen::VectorXd& F0 = {});
 
-  /// Static equilibrium f(U) + S U = F + sum_j p_j g_j (K + springs factored on first use)
-  /// with the couplings' equations about U = 0; returns U and the pressures. For a preload.
+  /// Linear static equilibrium (K + S) U = F + sum_j p_j h_j (K + springs factored on first
+  /// use) with the couplings' equations about U = 0; returns U and the pressures. For a
+  /// preload. (Corotational: the linear solution; fixed-point iterations on the corotational
+  /// force diverge through the nearly free rigid rotations of a heart held only at its base, so
+  /// the dynamic steps, started by Newmark out of equilibrium, settle the difference.)
   Eigen::VectorXd solve_static(const Eigen::VectorXd& F, const std::vector<CavityCoupling>& couplings,
                                std::vector<double>& pressures);
 
@@ -109,6 +129,9 @@ class DynamicsStepper {
   const SparseMatrix& stiffness() const { return K_; }          ///< 3N by 3N, springs excluded
   const P1Geometry& geometry() const { return geo_; }
   const DynamicsParams& params() const { return p_; }
+  /// Steps that ended with inverted tets tolerated by max_inverted_fraction, and the most at once.
+  long steps_with_inverted_tets() const { return inverted_steps_; }
+  long max_inverted_tets() const { return max_inverted_; }
   /// Factorisations done so far (1 per dt, plus 1 for a static solve).
   int factorisations() const { return factorisations_; }
   /// One line: scheme, dt, dofs, material, damping, springs, corotational, backend.
@@ -133,6 +156,7 @@ class DynamicsStepper {
   double t_ = 0;
   long steps_ = 0;
   int factorisations_ = 0;
+  long inverted_steps_ = 0, max_inverted_ = 0;
   Eigen::VectorXd U_, V_, A_, Um1_, Um2_;
   std::vector<Mat3> rotations_;
 };

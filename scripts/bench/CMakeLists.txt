@@ -8,6 +8,9 @@ target_link_libraries(bench_ep PRIVATE proheart_ep proheart_io)
 # Distance transform and ball morphology benchmark (scripts/bench/bench_morphology.py).
 add_executable(bench_morphology_driver bench_morphology_driver.cpp)
 target_link_libraries(bench_morphology_driver PRIVATE proheart_image)
+# Cardiac-cycle benchmark (scripts/bench/bench_cycle.sh).
+add_executable(bench_cycle bench_cycle.cpp)
+target_link_libraries(bench_cycle PRIVATE proheart_mechanics proheart_io)
 # Lamé sphere elasticity benchmark against FEniCS (scripts/bench/bench_lame.py); meshes with CGAL
 # from the icospheres of tests/tetmesh/analytic_surfaces.h.
 add_executable(bench_lame_driver bench_lame_driver.cpp)
