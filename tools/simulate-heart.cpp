@@ -87,11 +87,12 @@ int main(int argc, char** argv) {
     PROHEART_DEBUG("scene: " << scene.json.dump());
 
     // 2. Model and outputs.
-    std::filesystem::create_directories(out_dir);
+    check_output_folder(out_dir);
     const std::filesystem::path out_h5 = std::filesystem::path(out_dir) / (mechanics ? "beat.h5" : "ep.h5");
     const std::filesystem::path out_json = std::filesystem::path(out_dir) / "summary.json";
     const std::filesystem::path out_csv = std::filesystem::path(out_dir) / "cycle.csv";
     for (const auto& f : {out_h5, out_json, out_csv}) require_not_an_input(f, {model_path, scene_path});
+    create_output_folder(out_dir);
     HeartModel model = read_heart_model(model_path);
     const TetMesh& mesh = model.mesh;
     PROHEART_INFO("read " << model_path << ": " << mesh.point_count() << " nodes, " << mesh.tet_count() << " tets");

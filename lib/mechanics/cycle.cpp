@@ -287,6 +287,13 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
       }
     }
     const std::vector<double> p = stepper.step(F, contr ? &contr->sigma_kPa() : nullptr, couplings);
+    // Systole starts when the contraction rises: a relaxing or passive ventricle whose volume
+    // dips (the elastic recoil of late filling) does not close its inflow valve.
+    double sigma_now = 0;
+    if (contr)
+      for (std::size_t t2 = 0; t2 < contr->sigma_kPa().size(); ++t2)
+        sigma_now += contr->sigma_kPa()[t2] * stepper.geometry().volume[t2];
+    const bool rising = sigma_now / total_volume > R.mean_sigma_kPa.back() + 1e-9;
     P = stepper.positions();
     for (auto& v : vents) {
       const double v_old = v.volume;
@@ -305,8 +312,8 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
       const double flow = (v.volume - v_old) / dt;  // mm^3/ms, > 0 filling
       const double tol = cycle.flow_tolerance_mm3_per_ms;
       switch (v.phase) {
-        case CyclePhase::filling:
-          if (flow < -tol) transition(v, CyclePhase::isovolumetric_contraction, t1);
+        case CyclePhase::filling:  // the atrio-ventricular valve closes as systole starts
+          if (flow < -tol && rising) transition(v, CyclePhase::isovolumetric_contraction, t1);
           break;
         case CyclePhase::isovolumetric_contraction:
           if (v.pressure >= v.arterial) transition(v, CyclePhase::ejection, t1);

@@ -9,7 +9,8 @@
 //   isovol. relax.    the volume held again
 //
 // Valves (mode "valves", the seed's "natural" boundary conditions): filling -> isovolumetric
-// contraction when the flow reverses (the volume starts to fall); -> ejection when the cavity
+// contraction when the flow reverses (the volume starts to fall) while the contraction rises
+// (the onset of systole; a dip of late filling's elastic recoil does not close it); -> ejection when the cavity
 // pressure exceeds the arterial pressure; -> isovolumetric relaxation when the flow reverses
 // again (the volume starts to rise); -> filling when the pressure falls below the atrial one.
 // Mode "schedule" (the seed's first version, an ECG-like timing): the phases start at given

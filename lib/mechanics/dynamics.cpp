@@ -239,7 +239,14 @@ std::vector<double> DynamicsStepper::step(const Eigen::VectorXd& F, const std::v
     PROHEART_ASSERT(c.g.size() == nd && (c.h.size() == 0 || c.h.size() == nd), "coupling of size " << c.g.size());
     rhs.col(1 + static_cast<Eigen::Index>(j)) = c.h.size() ? c.h : c.g;
   }
-  (impl_->start_steps > 0 ? impl_->newmark : impl_->effective)->solve(rhs, impl_->sol);
+  const SparseSpdSolver& solver = *(impl_->start_steps > 0 ? impl_->newmark : impl_->effective);
+  if (couplings.empty()) {  // one column: the vector solve skips the block path's copies
+    Eigen::VectorXd y;
+    solver.solve(b, y);
+    impl_->sol = std::move(y);
+  } else {
+    solver.solve(rhs, impl_->sol);
+  }
   Eigen::VectorXd U1;
   std::vector<double> pressures = couple(couplings, impl_->sol, U_, U1);
   const double t1 = t_ + dt;

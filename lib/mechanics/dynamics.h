@@ -55,7 +55,7 @@ struct DynamicsParams {
   double rayleigh_alpha_per_ms = 0.01;  ///< mass-proportional damping alpha (1/ms, >= 0)
   double rayleigh_beta_ms = 10.0;       ///< stiffness-proportional damping beta (ms, >= 0)
   TimeScheme scheme = TimeScheme::houbolt;
-  double dt_ms = 1.0;                 ///< time step (ms, > 0)
+  double dt_ms = 2.0;                 ///< time step (ms, > 0): a heartbeat's EF within 0.15 points of dt 0.5 (scripts/bench/results/cycle.md)
   bool corotational = false;          ///< per-tet rotation removed before the linear law
   /// Length dependence beta of the active stress: sigma_c is scaled by
   /// clamp(1 + beta (lambda_f - 1), 0, 2), lambda_f = |F f| the tet's fibre stretch (the

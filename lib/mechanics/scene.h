@@ -7,7 +7,7 @@
 //   mechanics   "none" | "passive" | "active", or an object with "model" and the keys below  [none]
 //     model                       string  none | passive (no contraction) | active     [active]
 //     integrator                  string  houbolt | newmark                            [houbolt]
-//     dt_ms                       number  time step, ms, > 0; duration / dt <= 1e7     [1]
+//     dt_ms                       number  time step, ms, > 0; duration / dt <= 1e7     [2]
 //     corotational                bool    per-tet rotation removed: needed under cavity pressures, whose
 //                                         follower load drives linear elasticity's rotation modes  [true]
 //     max_inverted_fraction       number  corotational: tets that may invert at a step (they push back), in [0, 0.01] [1e-4]
