@@ -149,22 +149,18 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   if (settings.cycle) {
     PROHEART_REQUIRE(heart.surfaces.count("lv_endo") && heart.surfaces.at("lv_endo").rows() > 0, src, "lv_endo",
                      "a cardiac cycle needs the tagged LV endocardium (label-mesh tags it)");
-    check_circuit(cycle.lv, "scene", "cycle.lv");
-    Ventricle lv;
-    lv.name = "lv";
-    lv.circuit = cycle.lv;
-    lv.topo = cavity_topology(heart.surfaces.at("lv_endo"), "lv_endo");
-    lv.wall = flipped(heart.surfaces.at("lv_endo"));
-    vents.push_back(std::move(lv));
-    if (heart.surfaces.count("rv_endo") && heart.surfaces.at("rv_endo").rows() > 0) {
-      check_circuit(cycle.rv, "scene", "cycle.rv");
-      Ventricle rv;
-      rv.name = "rv";
-      rv.circuit = cycle.rv;
-      rv.topo = cavity_topology(heart.surfaces.at("rv_endo"), "rv_endo");
-      rv.wall = flipped(heart.surfaces.at("rv_endo"));
-      vents.push_back(std::move(rv));
-    }
+    auto add = [&](const std::string& name, const VentricleCircuit& circuit) {
+      check_circuit(circuit, "scene", "cycle." + name);
+      const Triangles& endo = heart.surfaces.at(name + "_endo");
+      Ventricle v;
+      v.name = name;
+      v.circuit = circuit;
+      v.topo = cavity_topology(endo, name + "_endo");
+      v.wall = flipped(endo);
+      vents.push_back(std::move(v));
+    };
+    add("lv", cycle.lv);
+    if (heart.surfaces.count("rv_endo") && heart.surfaces.at("rv_endo").rows() > 0) add("rv", cycle.rv);
     if (cycle.mode == CycleParams::Mode::schedule)
       for (int k = 1; k < 4; ++k)
         PROHEART_REQUIRE(cycle.schedule_ms[k] > cycle.schedule_ms[k - 1] && cycle.schedule_ms[0] >= 0, "scene",

@@ -11,12 +11,9 @@ build="${1:-$src/build}"
 cmake --build "$build" --target mesh-from-image bench_ep -j2 >/dev/null
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-"$build/bin/mesh-from-image" "$src/sample_data/static/labels.nii.gz" --labels 1 \
-  --atlas "$src/sample_data/atlas/atlas_zones.nii.gz" --out "$work/sample" >"$work/mesh.log" 2>&1 \
-  || { cat "$work/mesh.log"; exit 1; }
-tail -n 1 "$work/mesh.log" >&2
-cpu="$(lscpu | sed -n 's/^Model name:[[:space:]]*//p' | head -n 1)"
-machine="Machine: $cpu, $(nproc) cores (shared with other jobs: load average $(cut -d' ' -f1-3 /proc/loadavg) when this started; wall times are upper bounds); date $(date -u '+%Y-%m-%d %H:%M UTC'); build $(basename "$build") ($(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$build/CMakeCache.txt"))."
+source "$here/sample_heart.sh"
+mesh_sample_heart "$build" "$work"
+machine="$(machine_line "$build")"
 mkdir -p "$here/results"
 "$build/bin/bench_ep" "$work/sample/heart.h5" "$here/results/ep.md" "$machine"
 # Wall time against RMS activation error, one curve per scheme (Debian's matplotlib).

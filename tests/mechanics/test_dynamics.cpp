@@ -308,6 +308,22 @@ TEST(Dynamics, HardCasesNearlyIncompressibleSliversInversionNoFibres) {
     }
     EXPECT_TRUE(s.displacement().allFinite());
   }
+  // The same with the corotational model, which tolerates a fraction of inverted tets (1e-4:
+  // none of these 162): still a NumericalError, and a fraction beyond 1% is refused.
+  {
+    DynamicsParams p;
+    p.elasticity.material = isotropic_material(30.0, 0.3);
+    p.spring_stiffness = Eigen::VectorXd::Constant(m.point_count(), 0.1);
+    p.corotational = true;
+    p.max_inverted_fraction = 1e-4;
+    DynamicsStepper s(m, p);
+    Eigen::VectorXd F = Eigen::VectorXd::Zero(3 * m.point_count());
+    F[3 * structured_index(Vec3i(3, 3, 3), 1, 1, 3) + 2] = -1e5;
+    EXPECT_THROW(for (int k = 0; k < 10; ++k) s.step(F, nullptr, {}), NumericalError);
+    EXPECT_TRUE(s.displacement().allFinite());
+    p.max_inverted_fraction = 0.02;
+    EXPECT_THROW(DynamicsStepper(m, p), InputError);
+  }
   // An active stress without fibres: a clear InputError.
   {
     DynamicsParams p;
