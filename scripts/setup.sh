@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config git ca-certificates
   # libraries the build links
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libsuitesparse-dev libhdf5-dev libnifti2-dev libnifti-dev zlib1g-dev
+  libsuitesparse-dev libopenblas0-serial libhdf5-dev libnifti2-dev libnifti-dev zlib1g-dev
   libgdcm-dev libgdcm-tools
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev googletest

@@ -11,6 +11,7 @@ namespace proheart {
 struct SparseSpdSolver::Impl {
   std::unique_ptr<Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower>> cholmod;
   std::unique_ptr<Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower>> ldlt;
+  bool supernodal = false;
 };
 
 SparseSpdSolver::SparseSpdSolver(const SparseMatrix& A, Backend backend, const std::string& what)
@@ -21,10 +22,11 @@ SparseSpdSolver::SparseSpdSolver(const SparseMatrix& A, Backend backend, const s
     // Simplicial LL^T: refuses indefinite matrices, and for the sizes of proheart's meshes
     // (<= ~1e5 nodes) it avoids the supernodal path's BLAS and OpenMP threads, which spin and
     // slow every solve down on a loaded 2-core machine.
-    c->setMode(Eigen::CholmodSimplicialLLt);
+    c->setMode(backend == Backend::cholmod_supernodal ? Eigen::CholmodSupernodalLLt : Eigen::CholmodSimplicialLLt);
     c->compute(A);
     if (c->info() == Eigen::Success) {
       impl_->cholmod = std::move(c);
+      impl_->supernodal = backend == Backend::cholmod_supernodal;
       return;
     }
     if (backend == Backend::cholmod)
@@ -63,7 +65,8 @@ void SparseSpdSolver::solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const 
 }
 
 std::string SparseSpdSolver::backend_name() const {
-  return impl_->cholmod ? "cholmod" : "simplicial_ldlt";
+  if (!impl_->cholmod) return "simplicial_ldlt";
+  return impl_->supernodal ? "cholmod_supernodal" : "cholmod";
 }
 
 }  // namespace proheart

@@ -110,7 +110,8 @@ std::unique_ptr<SparseSpdSolver> DynamicsStepper::factor_effective(double a_m, d
   for (Eigen::Index d = 0; d < nd; ++d) A.coeffRef(d, d) += (a_m + a_c * p_.rayleigh_alpha_per_ms) * mdiag_[d] + S_[d];
   A.makeCompressed();
   ++factorisations_;
-  return std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic, "the effective matrix of " + what);
+  return std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::cholmod_supernodal,
+                                           "the effective matrix of " + what);
 }
 
 Eigen::VectorXd DynamicsStepper::active_forces(const std::vector<double>& sigma) const {
@@ -188,7 +189,7 @@ Eigen::VectorXd DynamicsStepper::solve_static(const Eigen::VectorXd& F, const st
     SparseMatrix A = K_;
     for (Eigen::Index d = 0; d < nd; ++d) A.coeffRef(d, d) += S_[d];
     A.makeCompressed();
-    impl_->statics = std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::automatic,
+    impl_->statics = std::make_unique<SparseSpdSolver>(A, SparseSpdSolver::Backend::cholmod_supernodal,
                                                        "K + springs (static solve; are the rigid motions held?)");
     ++factorisations_;
     PROHEART_INFO("mechanics: factored K + springs for a static solve");
