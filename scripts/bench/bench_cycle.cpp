@@ -153,7 +153,8 @@ int main(int argc, char** argv) {
     try {
       r = run(c);
     } catch (const std::exception& e) {
-      md << "| " << c.name() << " | failed: " << e.what() << " |||||||\n";
+      md << "| " << time_scheme_name(c.scheme) << (c.corot ? " (corotational)" : "") << " | " << c.dt
+         << " | failed: " << e.what() << " ||||||\n";
       std::fprintf(stderr, "%s failed: %s\n", c.name().c_str(), e.what());
       continue;
     }
