@@ -13,6 +13,22 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(PROHEART_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PROHEART_BUILD_TESTS "Build the GoogleTest suite" ON)
 
+# The Python module (python/): pybind11 for Debian's /usr/bin/python3 (the python3 first on PATH
+# may be another interpreter). ON when pybind11 is found; the libraries are then built as
+# position-independent code so that the module can link them.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the proheart module")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG QUIET)
+option(PROHEART_PYTHON "Build the proheart Python module (pybind11)" ${pybind11_FOUND})
+if(PROHEART_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "PROHEART_PYTHON is ON but pybind11 was not found (Debian: python3-pybind11)")
+  endif()
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_compile_options(-Wall -Wextra)
 if(PROHEART_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -34,6 +50,9 @@ foreach(m IN LISTS PROHEART_MODULES)
 endforeach()
 
 add_subdirectory(tools)
+if(PROHEART_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(scripts/bench)
 
 if(PROHEART_BUILD_TESTS)

@@ -12,6 +12,8 @@ packages=(
   libgdcm-dev libgdcm-tools
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev googletest
+  # the Python module (python/) and its tests (tests/python)
+  python3-dev python3-pybind11 pybind11-dev python3-pytest
   # independent readers and peers used by tests and benchmarks
   python3 python3-numpy python3-scipy python3-nibabel python3-h5py python3-vtk9
   python3-meshio python3-skimage python3-matplotlib tetgen elastix
