@@ -41,6 +41,30 @@ def test_simulate_takes_a_model_dict(eikonal_run, coarse_mesh):
     assert lbbb["summary"]["total_activation_time_ms"] > r["summary"]["total_activation_time_ms"] + 10
 
 
+def test_aliev_panfilov_equals_simulate_heart(coarse_mesh, tmp_path):
+    # The first 80 ms of the default beat (Strang, calibrated conductivity), u saved every 20 ms.
+    scene = {"duration_ms": 80, "outputs": {"save_interval_ms": 20}}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    run_tool("simulate-heart", coarse_mesh, "--scene", tmp_path / "s.json", "--out", tmp_path / "o", "-q")
+    r = proheart.simulate(coarse_mesh, scene)
+    with h5py.File(tmp_path / "o" / "ep.h5") as f:
+        act = f["static/activation_time_ms"][...]
+        times = f["times_ms"][...]
+        u = np.stack([f["steps"][k]["u"][...] for k in sorted(f["steps"])])
+    assert 0 < (act >= 0).sum() < len(act)  # the front is under way at 80 ms
+    np.testing.assert_allclose(r["activation_time_ms"], act, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r["u_times_ms"], times, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r["u"].astype(np.float64), u, rtol=0, atol=1e-7)
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert r["summary"]["d0_mm2_per_unit"] == pytest.approx(summary["d0_mm2_per_unit"], abs=1e-12)
+    assert r["summary"]["scheme"] == summary["scheme"] == "strang"
+    # A step above the explicit bound is refused naming dt_ms, as the tool does.
+    with pytest.raises(proheart.InputError) as e:
+        proheart.simulate(coarse_mesh, {"scheme": "forward_euler", "dt_ms": 5, "duration_ms": 10, "calibrate": False,
+                                        "d0": 50}, scene_source="fe")
+    assert e.value.field == "dt_ms"
+
+
 @pytest.mark.parametrize(
     "scene, field",
     [
