@@ -43,7 +43,7 @@ struct Ventricle {
   Eigen::VectorXd grad;       ///< 3N dV/dx at the current configuration
   Eigen::VectorXd load;       ///< 3N force of a unit pressure (mm^2): endocardium + valve plane
   Triangles wall;             ///< the endocardium oriented out of the cavity (into the wall)
-  std::vector<std::pair<int, double>> annulus;  ///< base nodes carrying the valve plane's load, weights sum 1
+  std::vector<std::pair<int, double>> valve_reaction;  ///< nodes carrying the closed valve plane's load, weights sum 1
   double pressure = 0;        ///< cavity pressure (kPa)
   double arterial = 0;        ///< Windkessel state p_a (kPa)
   double held_volume = 0;     ///< target of an isovolumetric phase
@@ -82,7 +82,7 @@ void measure(Ventricle& v, const Points& P) {
   add_pressure_forces(P, v.wall, 1.0, v.load);
   Vec3 net = Vec3::Zero();
   for (Eigen::Index i = 0; i < P.rows(); ++i) net += v.load.segment<3>(3 * i);
-  for (const auto& [node, w] : v.annulus) v.load.segment<3>(3 * node) -= w * net;
+  for (const auto& [node, w] : v.valve_reaction) v.load.segment<3>(3 * node) -= w * net;
 }
 
 Triangles flipped(const Triangles& F) {
@@ -95,6 +95,21 @@ Triangles flipped(const Triangles& F) {
 /// The base nodes within 1.5 times the opening's radius of its centre (at rest), weighted by
 /// their share of the base area: where the valve plane's load goes. Falls back to the rim of
 /// the opening when the model has no base surface.
+/// The nodes of `tris` weighted by their share of its area (weights sum to 1).
+std::vector<std::pair<int, double>> area_weights(const Points& X, const Triangles& tris) {
+  std::map<int, double> area;
+  double total = 0;
+  for (Eigen::Index t = 0; t < tris.rows(); ++t) {
+    const Vec3 a = X.row(tris(t, 0)).transpose(), b = X.row(tris(t, 1)).transpose(), c = X.row(tris(t, 2)).transpose();
+    const double A = 0.5 * (b - a).cross(c - a).norm();
+    for (int j = 0; j < 3; ++j) area[tris(t, j)] += A / 3;
+    total += A;
+  }
+  std::vector<std::pair<int, double>> w;
+  for (const auto& [n, a] : area) w.emplace_back(n, a / total);
+  return w;
+}
+
 std::vector<std::pair<int, double>> annulus_weights(const Points& X, const CavityTopology& topo,
                                                     const Triangles* base) {
   std::vector<std::pair<int, double>> w;
@@ -213,7 +228,9 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   // Start: the equilibrium under the atrial pressures (preload), or rest.
   Points P = mesh.points;
   const Triangles* base = heart.surfaces.count("base") ? &heart.surfaces.at("base") : nullptr;
-  for (auto& v : vents) v.annulus = annulus_weights(P, v.topo, base);
+  for (auto& v : vents)
+    v.valve_reaction = cycle.valve_load == CycleParams::ValveLoad::annulus ? annulus_weights(P, v.topo, base)
+                                                                    : area_weights(P, v.topo.surface);
   for (auto& v : vents) {
     measure(v, P);
     v.pressure = v.circuit.atrial_kPa;
@@ -234,6 +251,24 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     F0.setZero();
     for (const auto& v : vents) F0 += v.pressure * v.load;
     stepper.start(0.0, U0, {}, F0);
+    // The linear preload is not the corotational equilibrium: settle under the same pressures,
+    // with no contraction and no valve logic, before the beat's clock starts (otherwise the
+    // start's transient opens and closes valves in the first milliseconds).
+    if (dp.corotational) {
+      const long settle = static_cast<long>(std::ceil(cycle.settle_ms / dt));
+      for (long k = 0; k < settle; ++k) {
+        F0.setZero();
+        for (const auto& v : vents) F0 += v.pressure * v.load;
+        stepper.step(F0, nullptr, {});
+        P = stepper.positions();
+        for (auto& v : vents) measure(v, P);
+      }
+      F0.setZero();
+      for (const auto& v : vents) F0 += v.pressure * v.load;
+      stepper.start(0.0, stepper.displacement(), stepper.velocity(), F0);
+      PROHEART_DEBUG("mechanics: settled the preload for " << cycle.settle_ms << " ms: max velocity "
+                                                           << stepper.velocity().cwiseAbs().maxCoeff() << " mm/ms");
+    }
   }
   record(0.0);
   save(0.0);

@@ -16,9 +16,12 @@
 // Mode "schedule" (the seed's first version, an ECG-like timing): the phases start at given
 // times. The cavity volumes are those of lib/analysis (endocardium closed at the base by a fan
 // cap over each valve opening), so the report measures the same volumes. The cavity pressure
-// pushes on the endocardium, and the closed valve plane's equal and opposite load is carried by
-// the basal ring around the opening (the base nodes within 1.5 opening radii, by area): the
-// pressure exerts no net force on the heart. (Pushing only on the open endocardium drives the
+// pushes on the endocardium, and the closed valve plane's equal and opposite load is spread
+// over the cavity's wall by area (CycleParams::valve_load endocardium, the default: the chordae
+// carry the leaflets' load to the papillary muscles, and the base is free to descend, LV EF
+// 43.6 % on the sample heart) or carried by the basal ring around the opening (annulus: the base
+// nodes within 1.5 opening radii, by area; EF 35.6 %): the pressure exerts no net force on the
+// heart. (Pushing only on the open endocardium drives the
 // whole heart toward the apex against the basal springs, 27 N at 100 mmHg on the sample heart;
 // loading the rim of the opening with the cap's share of dV/dx concentrates that load on one
 // line of nodes: both invert basal tets.) The isovolumetric constraint uses the exact dV/dx.
@@ -76,6 +79,15 @@ struct CycleParams {
   /// Equilibrium under the atrial pressures before the beat (the model's mesh is then the
   /// unloaded shape); false: start at rest from the mesh with the pressures applied suddenly.
   bool preload = true;
+  /// Corotational preload: time (ms) the model settles under the atrial pressures (damped,
+  /// no contraction) before the beat starts, from the linear static solution to the
+  /// corotational equilibrium.
+  double settle_ms = 100;
+  /// Where the closed valve plane's load (equal and opposite to the pressure's net force on the
+  /// open endocardium) goes: `annulus`, the basal ring around the opening (the fibrous
+  /// skeleton), or `endocardium`, spread over the cavity's wall by area (the chordae carry the
+  /// leaflets' load to the papillary muscles in the wall), which leaves the base free to descend.
+  enum class ValveLoad { annulus, endocardium } valve_load = ValveLoad::endocardium;
   /// Flow-reversal threshold for the valves (mm^3/ms): dV/dt must pass it to count.
   double flow_tolerance_mm3_per_ms = 1e-3;
 };

@@ -151,12 +151,16 @@ MechanicsScene parse_mechanics_scene(const nlohmann::json& scene, const std::str
     PROHEART_REQUIRE(!m.cycle || has_mech, src, "cycle",
                      "a cardiac cycle needs mechanics (\"mechanics\": \"active\" or \"passive\")");
   }
-  check_keys(co, {"mode", "preload", "schedule_ms", "flow_tolerance_mL_per_s", "lv", "rv"}, src, "cycle");
+  check_keys(co, {"mode", "preload", "schedule_ms", "flow_tolerance_mL_per_s", "valve_load", "lv", "rv"}, src, "cycle");
   auto& cp = m.cycle_params;
   cp.mode = scene_string(co, "mode", "valves", src, "cycle", {"valves", "schedule"}) == "schedule"
                 ? CycleParams::Mode::schedule
                 : CycleParams::Mode::valves;
   cp.preload = scene_bool(co, "preload", cp.preload, src, "cycle");
+  cp.valve_load = scene_string(co, "valve_load", cp.valve_load == CycleParams::ValveLoad::annulus ? "annulus" : "endocardium",
+                               src, "cycle", {"annulus", "endocardium"}) == "annulus"
+                      ? CycleParams::ValveLoad::annulus
+                      : CycleParams::ValveLoad::endocardium;
   if (co.contains("schedule_ms")) {
     const auto& a = co["schedule_ms"];
     PROHEART_REQUIRE(a.is_array() && a.size() == 4, src, "cycle.schedule_ms",

@@ -32,6 +32,8 @@
 //     schedule_ms                 number[4] schedule mode: starts of isovolumetric contraction,
 //                                         ejection, isovolumetric relaxation, filling, ms [10, 60, 330, 420]
 //     flow_tolerance_mL_per_s     number  flow-reversal threshold of the valves, >= 0  [1]
+//     valve_load                  string  where the closed valve plane's load goes: annulus (the
+//                                         basal ring) | endocardium (the wall, by area)  [endocardium]
 //     lv, rv                      object  the circulation of each ventricle:
 //       atrial_mmHg               number  filling pressure, mmHg >= 0                  [LV 10, RV 5]
 //       arterial_mmHg             number  valve-opening (diastolic arterial) pressure, mmHg > atrial [LV 80, RV 12]

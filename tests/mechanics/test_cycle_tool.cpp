@@ -95,8 +95,8 @@ print(' '.join(out))
   EXPECT_LT(lv_drift, 0.005);
   EXPECT_LT(rv_drift, 0.005);
   EXPECT_NEAR(lv_ef_csv, ef, 1e-3);
-  // The issue's bar is 50-65 % with the default sigma0; this model reaches ~36 % (the README says
-  // why: above sigma0 ~ 90 kPa tets of the sample mesh's thin RV wall invert). Asserted: it ejects.
+  // The issue's bar is 50-65 % with the default sigma0; this model reaches ~44 % (the README says
+  // why: from sigma0 ~ 90 kPa tets of the sample mesh's thin RV wall invert). Asserted: it ejects.
   EXPECT_GE(ef, 30.0);
   EXPECT_LE(ef, 65.0);
   EXPECT_EQ(finite, 1);
@@ -122,7 +122,7 @@ print(' '.join(out))
 TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
-  std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 30},
+  std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 40},
                                        "outputs": {"save_interval_ms": 20}})";
   auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -130,7 +130,7 @@ TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   const double ef = s["mechanics"]["lv"]["ef_percent"].get<double>();
   std::printf("calibrated sigma0 %.2f kPa in %d runs: LV EF %.2f %%\n", s["mechanics"]["sigma0_kPa"].get<double>(),
               s["mechanics"]["calibration"]["runs"].get<int>(), ef);
-  EXPECT_NEAR(ef, 30.0, 1.0);
+  EXPECT_NEAR(ef, 40.0, 1.0);
 }
 
 TEST(CycleTool, MechanicsWithoutFibresOrWithBadKeysIsAClearError) {
