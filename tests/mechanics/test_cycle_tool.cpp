@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <string>
+#include <vector>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -131,6 +133,54 @@ TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   std::printf("calibrated sigma0 %.2f kPa in %d runs: LV EF %.2f %%\n", s["mechanics"]["sigma0_kPa"].get<double>(),
               s["mechanics"]["calibration"]["runs"].get<int>(), ef);
   EXPECT_NEAR(ef, 40.0, 1.0);
+}
+
+TEST(CycleTool, ScheduledPhasesAndARegionThatDoesNotContract) {
+  // The seed's first mode: phases at given times; and a scar (AHA segments 7-12, factor 0) whose
+  // tets carry no active stress. On the sample heart (a coarse phantom mesh at 3 mm made an
+  // rv_endo with a non-manifold edge, which no cavity volume can close: see the README).
+  const fs::path d = test::temp_dir();
+  const std::string q = "'" + d.string() + "'";
+  const std::string model = "'" + sample_heart().string() + "'";
+  std::ofstream(d / "s.json") << R"({"ep_model": "eikonal", "duration_ms": 500,
+      "mechanics": {"model": "active", "contractility": [{"aha": [7, 8, 9, 10, 11, 12], "factor": 0}]},
+      "cycle": {"mode": "schedule", "schedule_ms": [20, 80, 300, 380]}, "outputs": {"save_interval_ms": 20}})";
+  auto r = test::run_tool("simulate-heart", model + " --scene " + q + "/s.json --out " + q + "/run");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = test::run_python("import csv, h5py, numpy as np\n"
+                                   "rows = list(csv.DictReader(open('" + (d / "run" / "cycle.csv").string() + "')))\n"
+                                   "f = h5py.File('" + (d / "run" / "beat.h5").string() + "')\n"
+                                   "m = h5py.File('" + sample_heart().string() + "')\n" + R"(
+t = np.array([float(r['time_ms']) for r in rows])
+ph = np.array([int(float(r['lv_phase'])) for r in rows])
+V = np.array([float(r['lv_volume_mL']) for r in rows])
+starts = [float(t[k]) for k in range(1, len(t)) if ph[k] != ph[k - 1]]
+iso = (ph == 1) | (ph == 3)
+drift = max(float(np.abs(V[(ph == p) & (t > 0)] / V[(ph == p) & (t > 0)][0] - 1).max()) for p in (1, 3))
+aha = m['cells/aha'][...]
+scar = np.isin(aha, [7, 8, 9, 10, 11, 12])
+steps = sorted(f['steps'].keys())
+sig = f['steps'][steps[len(steps) // 2]]['cell/sigma_c_kPa'][...]
+print(' '.join('%g' % x for x in starts), '|', '%.6f' % drift, int(scar.sum()), '%.6g' % sig[scar].max(), '%.4g' % sig[~scar].max())
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::printf("%s", py.output.c_str());
+  const auto bar = py.output.find('|');
+  ASSERT_NE(bar, std::string::npos);
+  std::istringstream starts(py.output.substr(0, bar)), rest(py.output.substr(bar + 1));
+  std::vector<double> t;
+  for (double x; starts >> x;) t.push_back(x);
+  // Each phase starts at the first step at or after its scheduled time (dt 2 ms).
+  ASSERT_EQ(t.size(), 4u);
+  const double sched[4] = {20, 80, 300, 380};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(t[static_cast<std::size_t>(k)], sched[k], 2.0 + 1e-9);
+  double drift = 0, scar_max = 0, other_max = 0;
+  int scar_tets = 0;
+  rest >> drift >> scar_tets >> scar_max >> other_max;
+  EXPECT_LT(drift, 0.005);
+  EXPECT_GT(scar_tets, 100);
+  EXPECT_EQ(scar_max, 0.0);    // the scar does not contract
+  EXPECT_GT(other_max, 10.0);  // the rest does (kPa)
 }
 
 TEST(CycleTool, MechanicsWithoutFibresOrWithBadKeysIsAClearError) {
