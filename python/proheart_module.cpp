@@ -772,6 +772,55 @@ py::dict mesh_from_image(const fs::path& image, const py::object& labels_obj, co
   return model_to_dict(model);
 }
 
+/// The anatomy stage on a mesh (what mesh-from-image does after the tets, label-mesh and
+/// map-fibres on a model): surface tags from a label image (or geometry), LV axes, AHA segments,
+/// atlas zones, fibres. Returns a model dict of the mesh with them.
+py::dict build_anatomy_py(const py::object& mesh_obj, const py::object& labels_image, bool fibres,
+                          const py::object& lv_label, const py::object& rv_label, const py::object& alpha_endo_deg,
+                          const py::object& alpha_epi_deg, const py::object& atlas_obj,
+                          const py::object& atlas_fibres_obj, const std::string& align) {
+  std::string source;
+  HeartModel model = model_from(mesh_obj, source);
+  AnatomyParams ap;
+  if (!lv_label.is_none()) ap.tags.lv_blood_label = lv_label.cast<int>();
+  if (!rv_label.is_none()) ap.tags.rv_blood_label = rv_label.cast<int>();
+  if (!alpha_endo_deg.is_none()) ap.ldrb.alpha_endo_deg = alpha_endo_deg.cast<double>();
+  if (!alpha_epi_deg.is_none()) ap.ldrb.alpha_epi_deg = alpha_epi_deg.cast<double>();
+  for (auto [opt, v] : {std::pair{"alpha_endo_deg", ap.ldrb.alpha_endo_deg}, {"alpha_epi_deg", ap.ldrb.alpha_epi_deg}})
+    PROHEART_REQUIRE(std::abs(v) <= 90, source, opt, "must be within [-90, 90] degrees, got " << v);
+  ap.fibres = fibres;
+  const std::string labels_path = labels_image.is_none() ? "" : labels_image.cast<fs::path>().string();
+  const std::string atlas_path = atlas_obj.is_none() ? "" : atlas_obj.cast<fs::path>().string();
+  const std::string atlas_fibres_path = atlas_fibres_obj.is_none() ? "" : atlas_fibres_obj.cast<fs::path>().string();
+  PROHEART_REQUIRE(fibres || atlas_fibres_path.empty(), source, "fibres", "atlas_fibres needs the fibres");
+  AtlasInput atlas;
+  atlas.align.method = parse_align_method(align, "align");
+  {
+    py::gil_scoped_release release;
+    Labels3 L, zones;
+    VectorImage3 vectors;
+    if (!labels_path.empty()) L = read_image<std::int32_t>(labels_path);
+    if (!atlas_path.empty()) {
+      zones = read_image<std::int32_t>(atlas_path);
+      atlas.zones = &zones;
+      atlas.zones_source = atlas_path;
+    }
+    if (!atlas_fibres_path.empty()) {
+      vectors = read_vector_image(atlas_fibres_path);
+      atlas.vectors = &vectors;
+      atlas.vectors_source = atlas_fibres_path;
+    }
+    const Anatomy an = build_anatomy(model.mesh, labels_path.empty() ? nullptr : &L, ap, atlas);
+    model.surfaces = an.surfaces;
+    model.aha = an.aha;
+    model.labels = an.zones;
+    model.fibres = an.fibres.fibres;
+    model.sheets = an.fibres.sheets;
+    model.metadata["anatomy"] = an.summary;
+  }
+  return model_to_dict(model);
+}
+
 LogLevel parse_log_level(const std::string& s) {
   if (s == "debug") return LogLevel::debug;
   if (s == "info") return LogLevel::info;
@@ -894,6 +943,14 @@ PYBIND11_MODULE(proheart, m) {
         "or threshold=(lo, hi)) -> closing -> largest 6-connected component -> marching cubes -> Taubin ->\n"
         "decimation -> CGAL Mesh_3 -> anatomy (surface tags, AHA, atlas zones, fibres). Returns a model dict\n"
         "(write it with write_heart_model); metadata['meshing'] holds quality.json's measures.");
+  m.def("build_anatomy", &build_anatomy_py, py::arg("model"), py::kw_only(), py::arg("labels_image") = py::none(),
+        py::arg("fibres") = true, py::arg("lv_label") = py::none(), py::arg("rv_label") = py::none(),
+        py::arg("alpha_endo_deg") = py::none(), py::arg("alpha_epi_deg") = py::none(), py::arg("atlas") = py::none(),
+        py::arg("atlas_fibres") = py::none(), py::arg("align") = "rigid+scale",
+        "The anatomy stage (lib/anatomy) on a model (path or dict; only points and tets are used):\n"
+        "surfaces lv_endo/rv_endo/epi/base tagged from labels_image's cavity labels (lv_label 2, rv_label 3)\n"
+        "or from geometry, LV axes, AHA segments, atlas zones (atlas=zone image) and fibres (LDRB, or\n"
+        "atlas_fibres=vector image). Returns the model dict with them; metadata['anatomy'] says what was done.");
   m.def(
       "marching_cubes",
       [](const py::array& mask, const py::object& affine) { return surface_to_py(marching_cubes(mask_from_py(mask, affine))); },

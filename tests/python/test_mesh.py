@@ -59,3 +59,24 @@ def test_mesh_from_image_errors(tmp_path):
     with pytest.raises(proheart.InputError) as e:
         proheart.mesh_from_image(SAMPLE_LABELS, labels=[1], cell_size_mm=-1)
     assert e.value.field == "cell_size_mm"
+
+
+def test_build_anatomy_equals_the_tools_anatomy(coarse_mesh):
+    # The anatomy stage alone on the tool's tets: the same tags, AHA segments and LDRB fibres.
+    with h5py.File(coarse_mesh) as f:
+        mesh = {"points": f["mesh/points"][...], "tets": f["mesh/tets"][...]}
+        ref = {k: f[k][...] for k in ("cells/aha", "cells/fibres", "cells/sheets")}
+        surfaces = {k: f["surfaces"][k][...] for k in f["surfaces"]}
+        meta = json.loads(f.attrs["metadata"])
+    a = proheart.build_anatomy(mesh, labels_image=SAMPLE_LABELS)
+    np.testing.assert_array_equal(a["aha"], ref["cells/aha"])
+    np.testing.assert_allclose(a["fibres"], ref["cells/fibres"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a["sheets"], ref["cells/sheets"], rtol=0, atol=1e-12)
+    assert sorted(a["surfaces"]) == sorted(surfaces)
+    for k, tri in surfaces.items():
+        np.testing.assert_array_equal(a["surfaces"][k], tri)
+    assert a["metadata"]["anatomy"] == meta["anatomy"]
+    # Without the label image the surfaces come from geometry: still the four of a heart.
+    g = proheart.build_anatomy(mesh, fibres=False)
+    assert {"lv_endo", "rv_endo", "epi"} <= set(g["surfaces"]) and len(g["fibres"]) == 0
+    assert set(np.unique(g["aha"])) <= set(range(18)) and (g["aha"] > 0).mean() > 0.5
