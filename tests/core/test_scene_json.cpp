@@ -15,17 +15,7 @@ namespace {
 using nlohmann::json;
 const std::string kSrc = "scene.json";
 
-// The InputError f() throws (fails the test if none).
-template <class F>
-InputError input_error(F&& f, const std::string& what) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError for " << what;
-  return InputError("", "", "none");
-}
+using test::input_error;
 
 TEST(SceneJson, LoaderCapsTheDepthAndNamesTheFile) {
   auto nested = [](int depth) {  // an object holding arrays: `depth` containers in all

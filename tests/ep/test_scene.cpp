@@ -21,17 +21,7 @@ namespace {
 using nlohmann::json;
 const std::string kSrc = "scene.json";
 
-// The InputError f() throws (fails the test if none): its file and field are checked by callers.
-template <class F>
-InputError input_error(F&& f, const std::string& what) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError for " << what;
-  return InputError("", "", "none");
-}
+using test::input_error;
 
 void expect_field(const std::string& text, const std::string& field) {
   SCOPED_TRACE(text);

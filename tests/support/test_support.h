@@ -13,7 +13,21 @@
 #include <sstream>
 #include <string>
 
+#include "core/error.h"
+
 namespace proheart::test {
+
+/// The InputError that f() throws (fails the test if none): callers check its file and field.
+template <class F>
+InputError input_error(F&& f, const std::string& what) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no InputError for " << what;
+  return InputError("", "", "none");
+}
 
 inline std::filesystem::path source_dir() { return PROHEART_SOURCE_DIR; }
 inline std::filesystem::path tools_dir() { return PROHEART_TOOLS_DIR; }
