@@ -14,6 +14,7 @@
 #include "ep/aliev_panfilov.h"
 #include "ep/scene.h"
 #include "synthetic_ventricles.h"
+#include "test_support.h"
 
 namespace proheart {
 namespace {
