@@ -121,6 +121,40 @@ print(' '.join(out))
   EXPECT_LT(base * apex, 0.0);
 }
 
+TEST(CycleTool, AlievPanfilovDrivesTheBeat) {
+  // The seed's coupling: the contraction follows the monodomain's threshold crossings, and the
+  // series carries u beside the motion.
+  const fs::path d = test::temp_dir();
+  const std::string q = "'" + d.string() + "'";
+  std::ofstream(d / "ap.json") << R"({"mechanics": "active", "outputs": {"save_interval_ms": 20}})";
+  auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/ap.json --out " + q + "/run");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json s = read_json(d / "run" / "summary.json");
+  EXPECT_NE(s["mechanics"]["activation"].get<std::string>().find("aliev-panfilov"), std::string::npos);
+  const auto py = test::run_python("import csv, h5py, numpy as np\n"
+                                   "rows = list(csv.DictReader(open('" + (d / "run" / "cycle.csv").string() + "')))\n"
+                                   "f = h5py.File('" + (d / "run" / "beat.h5").string() + "')\n" + R"(
+ph = [int(float(r['lv_phase'])) for r in rows]
+seq = [ph[0]] + [p for a, p in zip(ph[:-1], ph[1:]) if p != a]
+k = sorted(f['steps'].keys())
+st = f['steps'][k[len(k) // 4]]
+print(''.join(map(str, seq)), len(k), '%.4f' % st['u'][...].max(), '%.4f' % np.abs(st['displacement'][...]).max())
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream is(py.output);
+  std::string seq;
+  int frames = 0;
+  double umax = 0, dmax = 0;
+  is >> seq >> frames >> umax >> dmax;
+  std::printf("Aliev-Panfilov beat: LV EF %.2f %%, LV phases %s, %d frames, u max %.3f, |d| max %.2f mm\n",
+              s["mechanics"]["lv"]["ef_percent"].get<double>(), seq.c_str(), frames, umax, dmax);
+  EXPECT_EQ(seq, "01230");
+  EXPECT_EQ(frames, 41);  // 0..800 ms every 20 ms
+  EXPECT_GT(umax, 0.8);   // depolarised tissue at 200 ms
+  EXPECT_GT(dmax, 1.0);
+  EXPECT_GT(s["mechanics"]["lv"]["ef_percent"].get<double>(), 30.0);
+}
+
 TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
