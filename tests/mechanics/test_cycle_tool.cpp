@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <string>
 #include <vector>
@@ -22,10 +24,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The sample heart, meshed once for the suite.
+/// The sample heart, meshed once per test process (ctest runs each test in its own process, in
+/// parallel: a folder shared between processes was removed by one while another read it).
 const fs::path& sample_heart() {
   static const fs::path model = [] {
-    const fs::path d = fs::path(PROHEART_BINARY_DIR) / "test-output" / "cycle-sample-heart";
+    const fs::path d = fs::path(PROHEART_BINARY_DIR) / "test-output" /
+                       ("cycle-sample-heart-" + std::to_string(::getpid()));
     fs::remove_all(d);
     fs::create_directories(d);
     const auto r = test::run_tool("mesh-from-image", "'" + std::string(PROHEART_SOURCE_DIR) +
