@@ -200,6 +200,14 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     for (double v : stepper.geometry().volume) s += v;
     return s;
   }();
+  // Volume-weighted mean active stress (kPa).
+  auto mean_sigma = [&] {
+    double s = 0;
+    if (contr)
+      for (std::size_t t2 = 0; t2 < contr->sigma_kPa().size(); ++t2)
+        s += contr->sigma_kPa()[t2] * stepper.geometry().volume[t2];
+    return s / total_volume;
+  };
   auto record = [&](double t) {
     R.times_ms.push_back(t);
     for (const auto& v : vents) {
@@ -208,11 +216,7 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
       (v.name == "lv" ? R.lv_arterial_kPa : R.rv_arterial_kPa).push_back(v.arterial);
       (v.name == "lv" ? R.lv_phase : R.rv_phase).push_back(v.phase);
     }
-    double s = 0;
-    if (contr)
-      for (std::size_t t2 = 0; t2 < contr->sigma_kPa().size(); ++t2)
-        s += contr->sigma_kPa()[t2] * stepper.geometry().volume[t2];
-    R.mean_sigma_kPa.push_back(s / total_volume);
+    R.mean_sigma_kPa.push_back(mean_sigma());
   };
   double next_save = 0;
   auto save = [&](double t) {
@@ -236,20 +240,24 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     v.pressure = v.circuit.atrial_kPa;
     v.arterial = v.circuit.arterial_kPa;
   }
+  // The nodal load of the ventricles' current pressures at their current walls (mN).
+  auto pressure_load = [&] {
+    Eigen::VectorXd F = Eigen::VectorXd::Zero(nd);
+    for (const auto& v : vents) F += v.pressure * v.load;
+    return F;
+  };
   Eigen::VectorXd F0 = Eigen::VectorXd::Zero(nd);
   if (!vents.empty() && cycle.preload) {
     // The pressures follow the wall: a few passes reach the loaded equilibrium.
     Eigen::VectorXd U0;
     for (int pass = 0; pass < 4; ++pass) {
-      F0.setZero();
-      for (const auto& v : vents) F0 += v.pressure * v.load;
+      F0 = pressure_load();
       std::vector<double> none;
       U0 = stepper.solve_static(F0, {}, none);
       P = mesh.points + U0.reshaped<Eigen::RowMajor>(mesh.point_count(), 3);
       for (auto& v : vents) measure(v, P);
     }
-    F0.setZero();
-    for (const auto& v : vents) F0 += v.pressure * v.load;
+    F0 = pressure_load();
     stepper.start(0.0, U0, {}, F0);
     // The linear preload is not the corotational equilibrium: settle under the same pressures,
     // with no contraction and no valve logic, before the beat's clock starts (otherwise the
@@ -257,14 +265,11 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     if (dp.corotational) {
       const long settle = static_cast<long>(std::ceil(cycle.settle_ms / dt));
       for (long k = 0; k < settle; ++k) {
-        F0.setZero();
-        for (const auto& v : vents) F0 += v.pressure * v.load;
-        stepper.step(F0, nullptr, {});
+        stepper.step(pressure_load(), nullptr, {});
         P = stepper.positions();
         for (auto& v : vents) measure(v, P);
       }
-      F0.setZero();
-      for (const auto& v : vents) F0 += v.pressure * v.load;
+      F0 = pressure_load();
       stepper.start(0.0, stepper.displacement(), stepper.velocity(), F0);
       PROHEART_DEBUG("mechanics: settled the preload for " << cycle.settle_ms << " ms: max velocity "
                                                            << stepper.velocity().cwiseAbs().maxCoeff() << " mm/ms");
@@ -320,11 +325,7 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     const std::vector<double> p = stepper.step(F, contr ? &contr->sigma_kPa() : nullptr, couplings);
     // Systole starts when the contraction rises: a relaxing or passive ventricle whose volume
     // dips (the elastic recoil of late filling) does not close its inflow valve.
-    double sigma_now = 0;
-    if (contr)
-      for (std::size_t t2 = 0; t2 < contr->sigma_kPa().size(); ++t2)
-        sigma_now += contr->sigma_kPa()[t2] * stepper.geometry().volume[t2];
-    const bool rising = sigma_now / total_volume > R.mean_sigma_kPa.back() + 1e-9;
+    const bool rising = mean_sigma() > R.mean_sigma_kPa.back() + 1e-9;
     P = stepper.positions();
     for (auto& v : vents) {
       const double v_old = v.volume;
