@@ -29,6 +29,11 @@ foreach(m IN LISTS PROHEART_MODULES)
       # The atlas and AHA tests measure against the phantom's analytic truth (lib/phantom).
       target_link_libraries(test_${m} PRIVATE proheart_phantom)
     endif()
+    if(m STREQUAL "segmentation")
+      # Segmentation is measured on the phantom's exact truth and read back through the model
+      # and series files (lib/phantom, lib/io come after it in the module order).
+      target_link_libraries(test_${m} PRIVATE proheart_io)
+    endif()
     gtest_discover_tests(test_${m} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS ${m})
   endif()
