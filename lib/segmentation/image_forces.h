@@ -76,7 +76,9 @@ struct ImageForceParams {
   /// disabled (the basal cut is rarely an image edge: the atria go on above it).
   std::map<std::string, RegionForceParams> regions = default_regions();
   double smoothing_sigma_mm = 1.5;      ///< Gaussian smoothing of each frame (mm, >= 0)
-  double stiffness_kPa_per_mm = 5.0;    ///< spring per unit surface area (kPa/mm = mN/mm^3, > 0)
+  /// Spring per unit surface area (kPa/mm = mN/mm^3, > 0). On the phantom (scripts/bench/
+  /// results/segment.md) 20 and 50 give the same ES volume; 200 inverts tets under noisy targets.
+  double stiffness_kPa_per_mm = 20.0;
   double sample_step_mm = 0.5;          ///< sampling step along the normal (mm, > 0)
   /// Gradient threshold as a fraction of the ideal edge's peak gradient, contrast /
   /// (sqrt(2 pi) sigma), contrast = |outside - myocardium| of the region (in (0, 1)).

@@ -1,0 +1,237 @@
+// Segmentation of a cine-MRI-like phantom sequence (1.5 x 1.5 x 8 mm voxels, Rician noise SNR
+// 25, 10 frames over one 1000 ms cycle) with a coarse model meshed from the phantom's ED label
+// image, against the phantom's EXACT truth (truth.json: LV volume of every frame, EF):
+//   - the pro-active model follows the LV volume frame by frame and recovers the EF;
+//   - it beats the passive model at end-systole (the seed's figure 14), and the model alone
+//     (no image force) contracts but does not give the image's volumes;
+//   - segment-sequence's series is a valid input of heart-report, whose EF and ES volume agree
+//     with the segmentation's own and with the truth.
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "image/image_io.h"
+#include "io/heart_model_io.h"
+#include "segmentation/segment.h"
+#include "test_support.h"
+
+namespace proheart {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  return nlohmann::json::parse(f);
+}
+
+/// The phantom's ED labels meshed coarsely and its MRI-like sequence. Made once per build tree
+/// and shared by the test processes (ctest runs each test in its own process, in parallel): made
+/// in a folder of this process, then renamed into place in one step; a process that loses the
+/// race uses the winner's and removes its own. The folder's name carries the tools' modification
+/// times, so a rebuilt mesher or phantom makes a new case.
+struct PhantomCase {
+  fs::path dir, model_path, sequence_path, truth_path, ed_labels_path;
+};
+
+const PhantomCase& phantom_case() {
+  static const PhantomCase c = [] {
+    auto stamp = [](const char* tool) {
+      return std::to_string(fs::last_write_time(test::tools_dir() / tool).time_since_epoch().count());
+    };
+    const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
+    const fs::path final_dir = root / ("segment-phantom-case-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
+    if (!fs::exists(final_dir / "done")) {
+      const fs::path mine = root / ("segment-phantom-making-" + std::to_string(::getpid()));
+      fs::remove_all(mine);
+      fs::create_directories(mine);
+      const auto m = test::mesh_phantom_ed(mine, "2 2 2", "--cell-size 7 --facet-size 6 --facet-distance 1 --decimate-faces 3000");
+      EXPECT_EQ(m.status, 0) << m.output;
+      const auto s = test::run_tool("make-phantom", "--out '" + (mine / "cine").string() +
+                                                        "' --modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 3 "
+                                                        "--no-surfaces -q");
+      EXPECT_EQ(s.status, 0) << s.output;
+      std::ofstream(mine / "done") << "ok\n";
+      std::error_code ec;
+      fs::rename(mine, final_dir, ec);  // fails if another process was first: use its case
+      if (ec) fs::remove_all(mine);
+    }
+    PhantomCase c;
+    c.dir = final_dir;
+    c.model_path = final_dir / "m" / "heart.h5";
+    c.sequence_path = final_dir / "cine" / "image.nii.gz";
+    c.truth_path = final_dir / "cine" / "truth.json";
+    c.ed_labels_path = final_dir / "ed" / "labels.nii.gz";
+    return c;
+  }();
+  return c;
+}
+
+struct Errors {
+  double max_abs_ml = 0;    ///< largest |V - V_true| over the frames (mL)
+  double es_abs_ml = 0;     ///< at the truth's ES frame (mL)
+  double ef_points = 0;     ///< EF - EF_true over the frames (percentage points)
+  double ef = 0;
+};
+
+Errors lv_errors(const SegmentationResult& R, const nlohmann::json& truth) {
+  const auto& tf = truth["frames"];
+  EXPECT_EQ(tf.size(), R.frames.size());
+  Errors e;
+  double vmax = 0, vmin = 1e300, tmax = 0, tmin = 1e300;
+  std::size_t es = 0;
+  for (std::size_t k = 0; k < R.frames.size(); ++k) {
+    EXPECT_NEAR(tf[k]["time_ms"].get<double>(), R.frames[k].time_ms, 1e-6);
+    const double vt = tf[k]["lv_volume_ml"].get<double>(), v = R.frames[k].lv_volume_ml;
+    e.max_abs_ml = std::max(e.max_abs_ml, std::abs(v - vt));
+    vmax = std::max(vmax, v);
+    vmin = std::min(vmin, v);
+    tmax = std::max(tmax, vt);
+    if (vt < tmin) {
+      tmin = vt;
+      es = k;
+    }
+  }
+  e.es_abs_ml = std::abs(R.frames[es].lv_volume_ml - tf[es]["lv_volume_ml"].get<double>());
+  e.ef = 100 * (vmax - vmin) / vmax;
+  e.ef_points = e.ef - 100 * (tmax - tmin) / tmax;
+  return e;
+}
+
+void print(const char* name, const SegmentationResult& R, const Errors& e, const nlohmann::json& truth) {
+  std::printf("%-10s EF %.1f %% (error %+.1f points), LV volume error max %.1f mL, at ES %.1f mL, %.2f s\n", name,
+              e.ef, e.ef_points, e.max_abs_ml, e.es_abs_ml, R.wall_ms / 1000);
+  for (std::size_t k = 0; k < R.frames.size(); ++k)
+    std::printf("  t %6.1f ms  LV %6.1f mL (truth %6.1f)  RV %6.1f mL (truth %6.1f)  sigma %5.1f kPa  conf %.2f\n",
+                R.frames[k].time_ms, R.frames[k].lv_volume_ml, truth["frames"][k]["lv_volume_ml"].get<double>(),
+                R.frames[k].rv_volume_ml, truth["frames"][k]["rv_volume_ml"].get<double>(), R.frames[k].mean_sigma_kPa,
+                R.frames[k].force_confidence);
+}
+
+TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
+  const PhantomCase& c = phantom_case();
+  const HeartModel model = read_heart_model(c.model_path);
+  const Sequence4 seq = read_sequence(c.sequence_path);
+  const nlohmann::json truth = read_json(c.truth_path);
+  std::printf("model: %ld nodes, %ld tets; sequence %zu frames\n", static_cast<long>(model.mesh.point_count()),
+              static_cast<long>(model.mesh.tet_count()), seq.size());
+  SegmentationModelInput in;
+  in.mesh = &model.mesh;
+  in.surfaces = model.surfaces;
+  in.fibres = model.fibres;
+  in.labels = model.labels;
+  in.source = c.model_path.string();
+  auto run = [&](SegmentationModel m) {
+    SegmentationParams p;
+    p.model = m;
+    return segment_sequence(in, seq.frames, seq.times_ms, p, c.sequence_path.string());
+  };
+  const SegmentationResult pro = run(SegmentationModel::proactive), pas = run(SegmentationModel::passive),
+                           alone = run(SegmentationModel::model_only);
+  const Errors ep = lv_errors(pro, truth), es = lv_errors(pas, truth), ea = lv_errors(alone, truth);
+  print("proactive", pro, ep, truth);
+  print("passive", pas, es, truth);
+  print("model-only", alone, ea, truth);
+
+  // The ED model itself (frame 0): its LV volume is the coarse mesh's of the 2 mm label image
+  // (measured 131.9 mL against the analytic 137.4 mL); every later error includes this one.
+  const double ed_error = std::abs(pro.frames[0].lv_volume_ml - truth["frames"][0]["lv_volume_ml"].get<double>());
+  EXPECT_LT(ed_error, 8.0);
+  // The pro-active model follows the volume curve and recovers the EF (truth 60 %) and the ES
+  // volume (measured: EF 54.6 %, ES error 4.5 mL, largest frame error 6.5 mL).
+  EXPECT_LT(std::abs(ep.ef_points), 8.0);
+  EXPECT_LT(ep.es_abs_ml, 8.0);
+  EXPECT_LT(ep.max_abs_ml, 10.0);
+  // It beats the passive model at end-systole by far (measured 4.5 against 23.9 mL): the image
+  // forces only correct a motion the model already makes (seed 6.2).
+  EXPECT_LT(ep.es_abs_ml, es.es_abs_ml - 10.0);
+  EXPECT_LT(std::abs(ep.ef_points), std::abs(es.ef_points));
+  // The model alone contracts (its EF is its contractility's) but does not follow the image's
+  // timing: its volume curve is far from the truth's at some frame.
+  EXPECT_GT(ea.ef, 30.0);
+  EXPECT_LT(ep.max_abs_ml, ea.max_abs_ml);
+}
+
+TEST(SegmentSequenceTool, SeriesIsAValidInputOfHeartReport) {
+  const PhantomCase& c = phantom_case();
+  const fs::path d = test::temp_dir();
+  const std::string q = "'" + d.string() + "'";
+  const auto r = test::run_tool("segment-sequence", "'" + c.model_path.string() + "' '" + c.sequence_path.string() +
+                                                        "' -o " + q + "/seg");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::printf("%s", r.output.c_str());
+  for (const char* f : {"series.h5", "series.xdmf", "volumes.csv", "summary.json", "surfaces/frame_000_lv_endo.vtp",
+                        "surfaces/frame_009_epi.vtp"})
+    EXPECT_TRUE(fs::exists(d / "seg" / f)) << f;
+  const nlohmann::json s = read_json(d / "seg" / "summary.json");
+  EXPECT_EQ(s["model"], "proactive");
+  ASSERT_EQ(s["frames_record"].size(), 10u);
+  EXPECT_GT(s["wall_ms_per_frame"].get<double>(), 0);
+  // heart-report reads the series and compares with the truth.
+  const auto h = test::run_tool("heart-report", "'" + c.model_path.string() + "' " + q + "/seg/series.h5 -o " + q +
+                                                    "/report --truth '" + c.truth_path.string() + "'");
+  ASSERT_EQ(h.status, 0) << h.output;
+  std::printf("%s", h.output.c_str());
+  const nlohmann::json rep = read_json(d / "report" / "report.json");
+  const nlohmann::json& tc = rep["truth_comparison"];
+  ASSERT_TRUE(tc.contains("lv_ef_percent")) << rep.dump().substr(0, 2000);
+  // The report measures the segmentation's own volumes (same cavity closure), so its ESV is the
+  // smallest LV volume of summary.json's frames.
+  double vmin = 1e300;
+  for (const auto& f : s["frames_record"]) vmin = std::min(vmin, f["lv_volume_ml"].get<double>());
+  EXPECT_NEAR(tc["lv_esv_ml"]["measured"].get<double>(), vmin, 0.05);
+  EXPECT_LT(std::abs(tc["lv_ef_percent"]["error"].get<double>()), 6.0);
+}
+
+TEST(SegmentSequenceTool, BadInputsAreClearErrors) {
+  const PhantomCase& c = phantom_case();
+  const fs::path d = test::temp_dir();
+  const std::string q = "'" + d.string() + "'";
+  const std::string model = "'" + c.model_path.string() + "'";
+  // A sequence of one frame (the ED label image is 3D).
+  auto r = test::run_tool("segment-sequence", model + " '" + c.ed_labels_path.string() + "' -o " + q + "/one");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("labels.nii.gz"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at least 2 frames"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "one" / "series.h5"));
+  // An unknown model name, a bad parameter file.
+  r = test::run_tool("segment-sequence", model + " '" + c.sequence_path.string() + "' -o " + q + "/x --model elastic");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("elastic"), std::string::npos) << r.output;
+  std::ofstream(d / "bad.json") << R"({"regions": {"lv_endo": {"search_range_mm": -3}}})";
+  r = test::run_tool("segment-sequence", model + " '" + c.sequence_path.string() + "' -o " + q + "/x --params " + q + "/bad.json");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("regions.lv_endo.search_range_mm"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "x" / "summary.json"));
+  // A model without tagged surfaces, and one placed outside the image.
+  HeartModel bare = read_heart_model(c.model_path);
+  bare.surfaces.clear();
+  write_heart_model(bare, d / "bare.h5");
+  r = test::run_tool("segment-sequence", q + "/bare.h5 '" + c.sequence_path.string() + "' -o " + q + "/z");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("bare.h5"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("lv_endo"), std::string::npos) << r.output;
+  HeartModel far = read_heart_model(c.model_path);
+  far.mesh.points.col(0).array() += 400;
+  write_heart_model(far, d / "far.h5");
+  r = test::run_tool("segment-sequence", q + "/far.h5 '" + c.sequence_path.string() + "' -o " + q + "/z");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("image.nii.gz"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("inside the image"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "z" / "series.h5"));
+  // A missing model file.
+  r = test::run_tool("segment-sequence", q + "/none.h5 '" + c.sequence_path.string() + "' -o " + q + "/y");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("none.h5"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace proheart

@@ -1,0 +1,185 @@
+// segment-sequence: the pro-active deformable model on a 4D image sequence (Sermesant's thesis,
+// section 6). A heart model placed at end-diastole (frame 0; e.g. mesh-from-image on the ED
+// frame or its label) is moved through the sequence by image forces and, in the pro-active
+// model, by its own electromechanical contraction (lib/segmentation/segment.h).
+//
+//   1. read the model (.h5) and the sequence (4D NIfTI: frame times from pixdim[4]; or .h5)
+//   2. read the parameters (--params JSON: image forces per region, dt, sigma0, ...)
+//   3. segment: passive | proactive | model-only, a progress line on stderr
+//   4. write OUT/series.h5 + series.xdmf (displacement at every frame time: heart-report's input),
+//      OUT/volumes.csv (time, LV/RV volume mL, mean active stress, force confidence, wall time),
+//      OUT/summary.json (model, parameters, intensities, ES time, time per frame),
+//      OUT/surfaces/frame_NNN_<surface>.vtp (the model's tagged surfaces at each frame)
+// Everything is computed before the first file is written; each file is written atomically.
+//
+// Sample runs:
+//   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
+//   make-phantom --out /tmp/ed --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces
+//   mesh-from-image /tmp/ed/labels.nii.gz --labels 1 --cell-size 6 --facet-size 5 --out /tmp/m
+//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg
+//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg-passive --model passive
+//   heart-report /tmp/m/heart.h5 /tmp/seg/series.h5 -o /tmp/seg/report --truth /tmp/cine/truth.json
+//
+// Exit status: 0 done, 2 bad input (named file and field), 3 numerical failure.
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "image/image_io.h"
+#include "io/heart_model_io.h"
+#include "io/report.h"
+#include "io/time_series.h"
+#include "segmentation/segment.h"
+#include "surface/surface_io.h"
+#include "tool_main.h"
+
+namespace fs = std::filesystem;
+using namespace proheart;
+
+namespace {
+
+nlohmann::json read_params_file(const std::string& path) {
+  std::ifstream in(path);
+  PROHEART_REQUIRE(in, path, "", "cannot open the parameter file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, "", std::string("not valid JSON: ") + e.what());
+  }
+}
+
+// A surface of the model at displacement D, compacted to its own vertices.
+TriMesh moved_surface(const Points& X, const Points& D, const Triangles& T) {
+  std::vector<int> map(static_cast<std::size_t>(X.rows()), -1);
+  TriMesh m;
+  m.F.resize(T.rows(), 3);
+  std::vector<int> used;
+  for (Eigen::Index t = 0; t < T.rows(); ++t)
+    for (int v = 0; v < 3; ++v) {
+      int& id = map[static_cast<std::size_t>(T(t, v))];
+      if (id < 0) {
+        id = static_cast<int>(used.size());
+        used.push_back(T(t, v));
+      }
+      m.F(t, v) = id;
+    }
+  m.V.resize(static_cast<Eigen::Index>(used.size()), 3);
+  for (std::size_t i = 0; i < used.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = X.row(used[i]) + D.row(used[i]);
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Segments a 4D image sequence with a heart model: image forces + (pro-active) electromechanics",
+               "segment-sequence"};
+  std::string model_path, seq_path, out_dir, params_path, model_name = "proactive";
+  bool no_surfaces = false;
+  app.add_option("model", model_path, "Heart model (.h5) placed at the sequence's frame 0 (ED)")->required();
+  app.add_option("sequence", seq_path, "4D sequence (.nii/.nii.gz with pixdim[4], or .h5 with times)")->required();
+  app.add_option("-o,--out", out_dir, "Output folder (created)")->required();
+  app.add_option("--model", model_name, "passive | proactive | model-only")->capture_default_str();
+  app.add_option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");
+  app.add_flag("--no-surfaces", no_surfaces, "Do not write the per-frame surfaces (VTP)");
+
+  return tool_main(app, argc, argv, [&] {
+    // 1-2. Inputs, parameters and outputs checked before any work.
+    SegmentationParams p;
+    p.model = parse_segmentation_model(model_name, "--model");
+    nlohmann::json params_json = nlohmann::json::object();
+    if (!params_path.empty()) {
+      params_json = read_params_file(params_path);
+      segmentation_params_from_json(params_json, p, params_path);
+    }
+    p.progress = true;
+    const fs::path dir(out_dir);
+    const fs::path series_h5 = dir / "series.h5", csv = dir / "volumes.csv", summary_json = dir / "summary.json";
+    for (const auto& f : {series_h5, dir / "series.xdmf", csv, summary_json})
+      require_not_an_input(f, {model_path, seq_path, params_path});
+    check_output_folder(dir);
+    const HeartModel model = read_heart_model(model_path);
+    const Sequence4 seq = read_sequence(seq_path);
+    PROHEART_INFO("read " << model_path << ": " << model.mesh.point_count() << " nodes, " << model.mesh.tet_count()
+                          << " tets; " << seq_path << ": " << seq.size() << " frames");
+
+    // 3. Segmentation.
+    SegmentationModelInput in;
+    in.mesh = &model.mesh;
+    in.surfaces = model.surfaces;
+    in.fibres = model.fibres;
+    in.labels = model.labels;
+    in.source = model_path;
+    const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path);
+
+    // 4. Outputs.
+    create_output_folder(dir);
+    nlohmann::json summary = R.summary;
+    summary["tool"] = "segment-sequence";
+    summary["model_file"] = model_path;
+    summary["sequence_file"] = seq_path;
+    summary["params_file"] = params_path;
+    summary["params"] = params_json;
+    for (const auto& f : R.frames)
+      summary["frames_record"].push_back({{"time_ms", f.time_ms},
+                                          {"lv_volume_ml", f.lv_volume_ml},
+                                          {"rv_volume_ml", f.rv_volume_ml},
+                                          {"wall_ms", f.wall_ms}});
+    {
+      nlohmann::json meta = {{"tool", "segment-sequence"},
+                             {"model", model_path},
+                             {"sequence", seq_path},
+                             {"units", {{"time", "ms"}, {"displacement", "mm"}}},
+                             {"segmentation", R.summary}};
+      TimeSeriesWriter w(series_h5, model.mesh, meta);
+      for (const auto& f : R.frames) {
+        TimeStep st;
+        st.time_ms = f.time_ms;
+        st.displacement = f.displacement;
+        w.append(st);
+      }
+      w.close();
+    }
+    CsvTable t;
+    t.header = {"time_ms", "lv_volume_mL", "rv_volume_mL", "mean_sigma_kPa", "force_confidence", "wall_ms"};
+    t.columns.resize(t.header.size());
+    for (const auto& f : R.frames) {
+      const double row[] = {f.time_ms, f.lv_volume_ml, f.rv_volume_ml, f.mean_sigma_kPa, f.force_confidence, f.wall_ms};
+      for (std::size_t c = 0; c < t.columns.size(); ++c) t.columns[c].push_back(row[c]);
+    }
+    write_csv(t, csv);
+    if (!no_surfaces) {
+      create_output_folder(dir / "surfaces");
+      for (std::size_t k = 0; k < R.frames.size(); ++k)
+        for (const auto& [name, tris] : model.surfaces) {
+          if (tris.rows() == 0) continue;
+          char stem[64];
+          std::snprintf(stem, sizeof stem, "frame_%03zu_", k);
+          write_surface(moved_surface(model.mesh.points, R.frames[k].displacement, tris),
+                        dir / "surfaces" / (stem + name + ".vtp"));
+        }
+    }
+    {
+      AtomicFile af(summary_json);
+      std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
+      af.commit();
+    }
+    double vmax = 0, vmin = 1e300;
+    for (const auto& f : R.frames) {
+      vmax = std::max(vmax, f.lv_volume_ml);
+      vmin = std::min(vmin, f.lv_volume_ml);
+    }
+    std::cout << "segment-sequence: " << segmentation_model_name(p.model) << ", " << R.frames.size() << " frames, dt "
+              << R.dt_ms << " ms, LV EDV " << vmax << " mL, ESV " << vmin << " mL, EF "
+              << (vmax > 0 ? 100 * (vmax - vmin) / vmax : 0) << " %, " << R.wall_ms / 1000 << " s ("
+              << R.wall_ms / static_cast<double>(R.frames.size() - 1) << " ms per frame) -> " << series_h5.string()
+              << '\n';
+    return 0;
+  });
+}
