@@ -10,6 +10,8 @@
 
 #include "core/error.h"
 #include "core/types.h"
+#include "core/log.h"
+#include "tetmesh/manifold.h"
 #include "tetmesh/tetrahedralize.h"
 
 namespace proheart::detail {
@@ -62,8 +64,28 @@ TetMesh extract_tets(const C3t3& c3t3, const char* what, std::vector<int>* subdo
   PROHEART_REQUIRE(t > 0, "", "criteria", "Mesh_3 produced no tetrahedron: sizes too large for the " << what << "?");
   Points P(static_cast<Eigen::Index>(pts.size()), 3);
   for (std::size_t i = 0; i < pts.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
+  TetMesh mesh = compact_and_orient(P, tets);
+  // A pinch of the domain (a cavity's tip, a wall a cell thick) can leave tets touching only
+  // along an edge or at a vertex: the boundary and every surface cut from it are then not
+  // manifold. The fewest tets go (lib/tetmesh/manifold.h).
+  ManifoldRepair repair;
+  const std::vector<Eigen::Index> keep = manifold_boundary_tets(mesh, &repair);
+  if (static_cast<Eigen::Index>(keep.size()) < mesh.tet_count()) {
+    PROHEART_INFO("tetrahedra: removed " << repair.removed_tets << " tet(s) at " << repair.edges
+                                         << " non-manifold boundary edge(s) and " << repair.vertices
+                                         << " vertex(es)");
+    Tetrahedra kept(static_cast<Eigen::Index>(keep.size()), 4);
+    std::vector<int> kept_sub;
+    kept_sub.reserve(keep.size());
+    for (std::size_t i = 0; i < keep.size(); ++i) {
+      kept.row(static_cast<Eigen::Index>(i)) = mesh.tets.row(keep[i]);
+      kept_sub.push_back(sub[static_cast<std::size_t>(keep[i])]);
+    }
+    mesh = compact_and_orient(mesh.points, kept);
+    sub = std::move(kept_sub);
+  }
   if (subdomains) *subdomains = std::move(sub);
-  return compact_and_orient(P, tets);
+  return mesh;
 }
 
 }  // namespace proheart::detail
