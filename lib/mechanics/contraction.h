@@ -25,7 +25,7 @@
 namespace proheart {
 
 struct ContractionParams {
-  double sigma0_kPa = 80.0;     ///< contractility: the plateau of sigma_c (kPa, >= 0)
+  double sigma0_kPa = 100.0;    ///< contractility: the plateau of sigma_c (kPa, >= 0); LV EF ~55 % on the sample heart
   double k_atp_per_ms = 0.05;   ///< contraction rate while depolarised (1/ms, > 0): tau 20 ms
   double k_rs_per_ms = 0.05;    ///< relaxation rate while repolarised (1/ms, > 0): tau 20 ms
   /// #M per-tet multipliers of sigma0 (>= 0: a scar or ischemic zone contracts less), or empty.

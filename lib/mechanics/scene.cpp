@@ -28,7 +28,12 @@ DynamicsParams heart_dynamics_defaults() {
   d.elasticity.material.E_along_kPa = 100.0;
   d.elasticity.material.E_across_kPa = 50.0;
   d.corotational = true;
-  d.max_inverted_fraction = 1e-4;
+  // The cusps of a coarse mesh's RV cavity (tets with all four nodes on rv_endo, where the
+  // crescent's two walls meet at the insertion lines) open like a crack tip under pressure and
+  // contraction: on the sample heart up to 10 of its 35,420 tets (2.8e-4) invert for a while
+  // and recover. More than that stops the run: the seed's law without length dependence at
+  // sigma0 70 kPa crushes well-shaped tets at the apex, 53 at once.
+  d.max_inverted_fraction = 5e-4;
   d.length_dependence = 1.45;
   return d;
 }

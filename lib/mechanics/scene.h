@@ -10,7 +10,7 @@
 //     dt_ms                       number  time step, ms, > 0; duration / dt <= 1e7     [2]
 //     corotational                bool    per-tet rotation removed: needed under cavity pressures, whose
 //                                         follower load drives linear elasticity's rotation modes  [true]
-//     max_inverted_fraction       number  corotational: tets that may invert at a step (they push back), in [0, 0.01] [1e-4]
+//     max_inverted_fraction       number  corotational: tets that may invert at a step (they push back), in [0, 0.01] [5e-4]
 //     length_dependence           number  active stress x clamp(1 + beta (fibre stretch - 1), 0, 2), >= 0 [1.45]
 //     E_along_kPa, E_across_kPa   number  Young's moduli along / across the fibre, kPa > 0 [100, 50]
 //     nu_along, nu_across         number  Poisson ratios nu_fs, nu_sn, in [0, 0.5)     [0.45, 0.45]
@@ -19,7 +19,7 @@
 //     rayleigh_alpha_per_ms       number  mass-proportional damping, 1/ms, >= 0        [0.01]
 //     rayleigh_beta_ms            number  stiffness-proportional damping, ms, >= 0     [10]
 //     base_stiffness_kPa_per_mm   number  basal springs per unit base area, kPa/mm, >= 0 [2]
-//     sigma0_kPa                  number  contractility (plateau of sigma_c), kPa, >= 0 [80]
+//     sigma0_kPa                  number  contractility (plateau of sigma_c), kPa, >= 0 [100]
 //     k_atp_per_ms, k_rs_per_ms   number  contraction / relaxation rates, 1/ms, > 0    [0.05, 0.05]
 //     target_ef_percent           number  calibrate sigma0 to this LV EF, % in (0, 100) (needs the cycle) [none]
 //     contractility               array   regional factors of sigma0, each {"labels": [..]} (atlas
@@ -73,7 +73,7 @@ struct ContractilityRegion {
 };
 
 /// The heart's mechanics defaults (the scene's, listed above): DynamicsParams' defaults with
-/// E 100 / 50 kPa, corotational, 1e-4 of the tets allowed to invert, length dependence 1.45.
+/// E 100 / 50 kPa, corotational, 5e-4 of the tets allowed to invert, length dependence 1.45.
 DynamicsParams heart_dynamics_defaults();
 
 struct MechanicsScene {

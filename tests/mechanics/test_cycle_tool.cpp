@@ -85,14 +85,22 @@ steps = sorted(f['steps'].keys())
 d = f['steps'][steps[len(steps) // 3]]['displacement'][...]
 sig = f['steps'][steps[len(steps) // 3]]['cell/sigma_c_kPa'][...]
 out += [str(len(steps)), '%.4f' % np.abs(d).max(), '%.4f' % sig.max(), str(int(np.isfinite(d).all()))]
+# signed tet volumes of the deformed mesh in every frame: the most inverted at once, and in the last
+X, T = f['mesh/points'][...], f['mesh/tets'][...]
+def inverted(U):
+    a, b, c, e = ((X + U)[T[:, i]] for i in range(4))
+    return int((np.einsum('ij,ij->i', np.cross(b - a, c - a), e - a) <= 0).sum())
+counts = [inverted(f['steps'][s]['displacement'][...]) for s in steps]
+out += [str(max(counts)), str(counts[-1]), str(len(T))]
 print(' '.join(out))
 )");
   ASSERT_EQ(py.status, 0) << py.output;
   std::istringstream is(py.output);
   std::string lv_seq, rv_seq;
   double lv_drift = 0, rv_drift = 0, lv_ef_csv = 0, rv_ef_csv = 0, umax = 0, smax = 0;
-  int frames = 0, finite = 0;
-  is >> lv_seq >> lv_drift >> lv_ef_csv >> rv_seq >> rv_drift >> rv_ef_csv >> frames >> umax >> smax >> finite;
+  int frames = 0, finite = 0, most_inverted = 0, inverted_at_end = 0, tets = 0;
+  is >> lv_seq >> lv_drift >> lv_ef_csv >> rv_seq >> rv_drift >> rv_ef_csv >> frames >> umax >> smax >> finite >>
+      most_inverted >> inverted_at_end >> tets;
   std::printf("LV phases %s (iso drift %.4f %%), RV phases %s (%.4f %%), EF %.2f / %.2f %%, %d frames\n", lv_seq.c_str(),
               100 * lv_drift, rv_seq.c_str(), 100 * rv_drift, lv_ef_csv, rv_ef_csv, frames);
   // Filling -> isovolumetric contraction -> ejection -> isovolumetric relaxation -> filling.
@@ -101,10 +109,14 @@ print(' '.join(out))
   EXPECT_LT(lv_drift, 0.005);
   EXPECT_LT(rv_drift, 0.005);
   EXPECT_NEAR(lv_ef_csv, ef, 1e-3);
-  // The issue's bar is 50-65 % with the default sigma0; this model reaches ~44 % (the README says
-  // why: from sigma0 ~ 90 kPa tets of the sample mesh's thin RV wall invert). Asserted: it ejects.
-  EXPECT_GE(ef, 30.0);
+  // A normal heart: LV EF 50-65 % with the default sigma0 (the issue's bar).
+  EXPECT_GE(ef, 50.0);
   EXPECT_LE(ef, 65.0);
+  // Inversions are rare, transient and recovered: at most the tolerated 5e-4 of the tets at once
+  // (read back from the series, not from the summary) and none in the last frame.
+  std::printf("inverted tets: at most %d at once in a frame, %d in the last\n", most_inverted, inverted_at_end);
+  EXPECT_LE(most_inverted, static_cast<int>(5e-4 * tets));
+  EXPECT_EQ(inverted_at_end, 0);
   EXPECT_EQ(finite, 1);
   EXPECT_GT(umax, 1.0);   // it moves (mm)
   EXPECT_GT(smax, 10.0);  // and contracts (kPa)
