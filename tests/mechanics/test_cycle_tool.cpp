@@ -171,6 +171,46 @@ print(''.join(map(str, seq)), len(k), '%.4f' % st['u'][...].max(), '%.4f' % np.a
   EXPECT_GT(s["mechanics"]["lv"]["ef_percent"].get<double>(), 30.0);
 }
 
+TEST(CycleTool, APassiveHeartStaysFilledAtTheAtrialPressures) {
+  // No contraction: the cavity pressures never reach the arterial ones, so both ventricles stay
+  // in filling at their atrial pressures (10 / 5 mmHg), at the equilibrium of the preload.
+  const fs::path d = test::temp_dir();
+  const std::string q = "'" + d.string() + "'";
+  std::ofstream(d / "passive.json") << R"({"ep_model": "eikonal", "mechanics": "passive", "duration_ms": 300,
+                                           "outputs": {"save_interval_ms": 50}})";
+  auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/passive.json --out " + q + "/run");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = test::run_python("import csv, numpy as np\n"
+                                   "rows = list(csv.DictReader(open('" + (d / "run" / "cycle.csv").string() + "')))\n" + R"(
+out = []
+for side in ['lv', 'rv']:
+    V = np.array([float(r[side + '_volume_mL']) for r in rows])
+    p = np.array([float(r[side + '_pressure_mmHg']) for r in rows])
+    ph = set(int(float(r[side + '_phase'])) for r in rows)
+    out += ['%.6f' % ((V.max() - V.min()) / V.max()), '%.4f' % p.min(), '%.4f' % p.max(), str(len(ph)), str(min(ph))]
+print(len(rows), ' '.join(out))
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream is(py.output);
+  int n = 0;
+  is >> n;
+  ASSERT_GT(n, 100);
+  for (const double atrial : {10.0, 5.0}) {
+    double swing = 1, pmin = 0, pmax = 0;
+    int phases = 0, phase = -1;
+    is >> swing >> pmin >> pmax >> phases >> phase;
+    std::printf("passive: volume swing %.4f %%, pressure %.2f..%.2f mmHg, phases %d (first %d)\n", 100 * swing, pmin,
+                pmax, phases, phase);
+    EXPECT_LT(swing, 0.005);  // at equilibrium: no ejection
+    EXPECT_NEAR(pmin, atrial, 1e-6);
+    EXPECT_NEAR(pmax, atrial, 1e-6);
+    EXPECT_EQ(phases, 1);
+    EXPECT_EQ(phase, 0);  // filling throughout
+  }
+  const nlohmann::json s = read_json(d / "run" / "summary.json");
+  EXPECT_EQ(s["mechanics"]["model"].get<std::string>(), "passive");
+}
+
 TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
