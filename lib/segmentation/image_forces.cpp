@@ -92,6 +92,8 @@ void validate_image_force_params(const ImageForceParams& p, const std::string& s
   positive(p.max_distance_mm, "max_distance_mm");
   positive(p.min_search_range_mm, "min_search_range_mm");
   positive(p.shrink_evaluations, "shrink_evaluations");
+  PROHEART_REQUIRE(std::isfinite(p.update_interval_ms) && p.update_interval_ms >= 0, source, "update_interval_ms",
+                   "must be >= 0 ms, got " << p.update_interval_ms);
   PROHEART_REQUIRE(std::isfinite(p.min_contrast_to_noise) && p.min_contrast_to_noise >= 0, source,
                    "min_contrast_to_noise", "must be >= 0, got " << p.min_contrast_to_noise);
   PROHEART_REQUIRE(p.gradient_fraction > 0 && p.gradient_fraction < 1, source, "gradient_fraction",
@@ -125,6 +127,7 @@ void image_force_params_from_json(const nlohmann::json& j, ImageForceParams& p, 
     else if (key == "min_search_range_mm") p.min_search_range_mm = number(v, key);
     else if (key == "shrink_evaluations") p.shrink_evaluations = number(v, key);
     else if (key == "min_contrast_to_noise") p.min_contrast_to_noise = number(v, key);
+    else if (key == "update_interval_ms") p.update_interval_ms = number(v, key);
     else if (key == "smoothing_iterations") {
       PROHEART_REQUIRE(v.is_number_integer(), source, key, "must be an integer, got " << v.dump());
       p.smoothing_iterations = v.get<int>();
@@ -169,7 +172,8 @@ nlohmann::json image_force_params_to_json(const ImageForceParams& p) {
                       {"smoothing_iterations", p.smoothing_iterations},
                       {"min_search_range_mm", p.min_search_range_mm},
                       {"shrink_evaluations", p.shrink_evaluations},
-                      {"min_contrast_to_noise", p.min_contrast_to_noise}};
+                      {"min_contrast_to_noise", p.min_contrast_to_noise},
+                      {"update_interval_ms", p.update_interval_ms}};
   for (const auto& [name, r] : p.regions)
     j["regions"][name] = {{"enabled", r.enabled},
                           {"weight", r.weight},
@@ -544,28 +548,37 @@ double ImageForceField::current_range_scale() const {
 }
 
 Eigen::VectorXd ImageForceField::load(double t_ms, const Eigen::VectorXd& U) {
-  const Points P = mesh_->points + U.reshaped<Eigen::RowMajor>(mesh_->point_count(), 3);
-  const FrameBracket b = bracket_frames(times_, t_ms);
-  const double scale = current_range_scale();
-  ++evaluations_;
-  const FrameTargets A = targets(b.a, P, scale);
-  const FrameTargets B = b.b == b.a || b.w == 0 ? A : targets(b.b, P, scale);
-  Eigen::VectorXd F = Eigen::VectorXd::Zero(3 * mesh_->point_count());
-  double csum = 0;
-  for (std::size_t i = 0; i < surf_.nodes.size(); ++i) {
-    const auto ii = static_cast<Eigen::Index>(i);
-    const int id = surf_.nodes[i];
-    const double ca = (1 - b.w) * A.confidence[i], cb = b.w * B.confidence[i], c = ca + cb;
-    csum += c;
-    const double k = stiffness_[id];
-    for (int d = 0; d < 3; ++d) {
-      // k (c_a y_a + c_b y_b - c X) + k (1 - c) U, with y = x + to_target, x = X + U.
-      const double Ud = U[3 * id + d];
-      const double pull = ca * (Ud + A.to_target(ii, d)) + cb * (Ud + B.to_target(ii, d));
-      F[3 * id + d] = k * (pull + (1 - c) * Ud);
+  const std::size_t n = surf_.nodes.size();
+  if (evaluations_ == 0 || t_ms - last_search_ms_ >= p_.update_interval_ms - 1e-9 || t_ms < last_search_ms_) {
+    // New targets: on the two frames around t, from the current positions, blended in time.
+    const Points P = mesh_->points + U.reshaped<Eigen::RowMajor>(mesh_->point_count(), 3);
+    const FrameBracket b = bracket_frames(times_, t_ms);
+    const double scale = current_range_scale();
+    ++evaluations_;
+    const FrameTargets A = targets(b.a, P, scale);
+    const FrameTargets B = b.b == b.a || b.w == 0 ? A : targets(b.b, P, scale);
+    pull_ = Points::Zero(static_cast<Eigen::Index>(n), 3);
+    confidence_.assign(n, 0.0);
+    double csum = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      const int id = surf_.nodes[i];
+      const double ca = (1 - b.w) * A.confidence[i], cb = b.w * B.confidence[i];
+      confidence_[i] = ca + cb;
+      csum += ca + cb;
+      for (int d = 0; d < 3; ++d)  // c_a (y_a - X) + c_b (y_b - X), y = X + U + to_target
+        pull_(ii, d) = ca * (U[3 * id + d] + A.to_target(ii, d)) + cb * (U[3 * id + d] + B.to_target(ii, d));
     }
+    last_confidence_ = n ? csum / static_cast<double>(n) : 0;
+    last_search_ms_ = t_ms;
   }
-  last_confidence_ = surf_.nodes.empty() ? 0 : csum / static_cast<double>(surf_.nodes.size());
+  // k (c_a y_a + c_b y_b - c X) + k (1 - c) U: springs toward the (last found) targets.
+  Eigen::VectorXd F = Eigen::VectorXd::Zero(3 * mesh_->point_count());
+  for (std::size_t i = 0; i < n; ++i) {
+    const int id = surf_.nodes[i];
+    const double k = stiffness_[id], c = confidence_[i];
+    for (int d = 0; d < 3; ++d) F[3 * id + d] = k * (pull_(static_cast<Eigen::Index>(i), d) + (1 - c) * U[3 * id + d]);
+  }
   return F;
 }
 

@@ -94,6 +94,9 @@ struct ImageForceParams {
   /// robust noise sigmas (1.4826 MAD of the samples) gets no force (an all-noise image, a
   /// region the modality does not show), with a warning (>= 0).
   double min_contrast_to_noise = 2.0;
+  /// The targets are searched again when the load is asked this long (ms, >= 0) after the last
+  /// search; in between the springs pull toward the last targets. 0: a search at every call.
+  double update_interval_ms = 0.0;
 
   static std::map<std::string, RegionForceParams> default_regions();
 };
@@ -209,7 +212,7 @@ class ImageForceField {
 
   /// The external load (3N interleaved, mN) at time t for the current displacement U (3N, mm)
   /// of a stepper whose springs are spring_stiffness(): F_i = k_i (c_i (y_i - X_i) + (1 - c_i) U_i)
-  /// with c and y blended between the two frames around t. Advances the shrink counter.
+  /// with c and y blended between the two frames around t. A search advances the shrink counter.
   Eigen::VectorXd load(double t_ms, const Eigen::VectorXd& U);
 
   /// Mean confidence of the last load() (the fraction of the surface that sees a boundary):
@@ -237,6 +240,9 @@ class ImageForceField {
   Eigen::VectorXd stiffness_;
   long evaluations_ = 0;
   double last_confidence_ = 0;
+  double last_search_ms_ = 0;
+  Points pull_;                     ///< per surface node: c_a (y_a - X) + c_b (y_b - X) (mm)
+  std::vector<double> confidence_;  ///< per surface node: c_a + c_b
 };
 
 }  // namespace proheart

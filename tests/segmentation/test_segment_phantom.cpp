@@ -19,7 +19,10 @@
 
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
+#include "phantom/phantom.h"
+#include "phantom/phantom_surfaces.h"
 #include "segmentation/segment.h"
+#include "surface/triangle_distance.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -105,6 +108,38 @@ Errors lv_errors(const SegmentationResult& R, const nlohmann::json& truth) {
   return e;
 }
 
+/// Distances (mm) from the model's LV endocardial nodes to the phantom's exact LV endocardium at
+/// the truth's ES frame: mean and largest (one-sided Hausdorff, model -> truth).
+struct SurfaceErrors {
+  double mean_mm = 0, max_mm = 0;
+};
+
+SurfaceErrors lv_endo_distance_at_es(const SegmentationResult& R, const HeartModel& model, const nlohmann::json& truth) {
+  const Phantom ph(phantom_params_from_json(truth["parameters"], "truth.json"));
+  const std::size_t es = truth["summary"]["es_frame"].get<std::size_t>();
+  const double t = R.frames[es].time_ms;
+  PhantomMeshParams mp;
+  mp.edge_mm = 1.0;
+  const TriangleDistance dist(phantom_surfaces(ph, t, mp).lv_endo);
+  std::vector<char> seen(static_cast<std::size_t>(model.mesh.point_count()), 0);
+  const Triangles& T = model.surfaces.at("lv_endo");
+  SurfaceErrors e;
+  long n = 0;
+  for (Eigen::Index f = 0; f < T.rows(); ++f)
+    for (int v = 0; v < 3; ++v) {
+      const int id = T(f, v);
+      if (seen[static_cast<std::size_t>(id)]) continue;
+      seen[static_cast<std::size_t>(id)] = 1;
+      const Vec3 x = (model.mesh.points.row(id) + R.frames[es].displacement.row(id)).transpose();
+      const double d = dist.distance(x);
+      e.mean_mm += d;
+      e.max_mm = std::max(e.max_mm, d);
+      ++n;
+    }
+  e.mean_mm /= static_cast<double>(n);
+  return e;
+}
+
 void print(const char* name, const SegmentationResult& R, const Errors& e, const nlohmann::json& truth) {
   std::printf("%-10s EF %.1f %% (error %+.1f points), LV volume error max %.1f mL, at ES %.1f mL, %.2f s\n", name,
               e.ef, e.ef_points, e.max_abs_ml, e.es_abs_ml, R.wall_ms / 1000);
@@ -139,6 +174,10 @@ TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
   print("proactive", pro, ep, truth);
   print("passive", pas, es, truth);
   print("model-only", alone, ea, truth);
+  const SurfaceErrors sp = lv_endo_distance_at_es(pro, model, truth), ss = lv_endo_distance_at_es(pas, model, truth),
+                      sa = lv_endo_distance_at_es(alone, model, truth);
+  std::printf("LV endocardium to the true one at ES (mean / max mm): proactive %.2f / %.2f, passive %.2f / %.2f, "
+              "model-only %.2f / %.2f\n", sp.mean_mm, sp.max_mm, ss.mean_mm, ss.max_mm, sa.mean_mm, sa.max_mm);
 
   // The ED model itself (frame 0): its LV volume is the coarse mesh's of the 2 mm label image
   // (measured 131.9 mL against the analytic 137.4 mL); every later error includes this one.
@@ -153,6 +192,9 @@ TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
   // forces only correct a motion the model already makes (seed 6.2).
   EXPECT_LT(ep.es_abs_ml, es.es_abs_ml - 10.0);
   EXPECT_LT(std::abs(ep.ef_points), std::abs(es.ef_points));
+  // The same at the surface: the pro-active LV endocardium is nearer the true one at ES.
+  EXPECT_LT(sp.mean_mm, ss.mean_mm);
+  EXPECT_LT(sp.mean_mm, 2.0);  // measured 1.02 mm (passive 3.55 mm)
   // The model alone contracts (its EF is its contractility's) but does not follow the image's
   // timing: its volume curve is far from the truth's at some frame.
   EXPECT_GT(ea.ef, 30.0);
