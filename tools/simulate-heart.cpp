@@ -19,8 +19,10 @@
 //     "apd_ms": 300,                    // sets ms per model unit from the 0D APD50 (or "ms_per_unit")
 //     "cv_mm_per_ms": 0.6, "r": 0.25,   // target along-fibre velocity, conductivity ratio
 //     "cv_across_mm_per_ms": 0.3,       // target across-fibre velocity (default cv sqrt(r))
-//     "calibrate": true,                // calibrate d0 (along) and r (across) on cables of the
-//                                       // mesh's mean edge length, scheme and dt (aliev-panfilov)
+//     "calibrate": true,                // calibrate d0 (along) and r (across) for the mesh's
+//                                       // mean edge length, scheme and dt (aliev-panfilov)
+//     "calibration_mesh": "cable",      // or "slab": a box meshed as the models are (planar fronts
+//                                       // right on them; ep/cv_calibration.h says what it does to hearts)
 //     "linear_solver": "cg",            // cg (warm-started Jacobi CG) | cholmod (implicit schemes)
 //     "d0": 1.2,                        // explicit d0 (mm^2 per model unit): no calibration
 //     "default_sites": true,            // Durrer-like LV/RV endocardial sites from lv_endo/rv_endo
@@ -38,10 +40,11 @@
 // "cycle": true | false or an object (valves or schedule, atrial/arterial pressures, Windkessel).
 // With mechanics the run is one heartbeat (duration_ms defaults to 800 ms).
 // Outputs in --out: without mechanics ep.h5 + ep.xdmf (static fields activation_time_ms,
-// repolarisation_time_ms, apd_ms, -1 where the event did not happen; steps with u and V_mV);
+// repolarisation_time_ms, apd_ms, -1 where the event did not happen, and activation_count, the
+// upward threshold crossings of each node: beats, rotations of a re-entry; steps with u and V_mV);
 // with mechanics beat.h5 + beat.xdmf (the same static fields; steps with displacement, cell field
 // sigma_c_kPa, and u, V_mV for Aliev-Panfilov) and cycle.csv (per step: phase, volumes,
-// pressures); summary.json.
+// pressures); summary.json (with activation_count {max, min, nodes_activated_more_than_once}).
 
 #include <CLI/CLI.hpp>
 
@@ -110,6 +113,9 @@ int main(int argc, char** argv) {
     // 4. Run and write.
     Eigen::VectorXd act(mesh.point_count()), rep = Eigen::VectorXd::Constant(mesh.point_count(), -1),
         apd = Eigen::VectorXd::Constant(mesh.point_count(), -1);
+    // Upward threshold crossings per node (beats, rotations of a re-entry): the eikonal fires a
+    // node once.
+    Eigen::VectorXd count = Eigen::VectorXd::Zero(mesh.point_count());
     TetMesh out_mesh = mesh;
     std::unique_ptr<TimeSeriesWriter> writer;
     json meta = {{"tool", "simulate-heart"}, {"model", model_path}, {"scene", scene.json},
@@ -120,7 +126,10 @@ int main(int argc, char** argv) {
       PROHEART_INFO("built: eikonal activation (fast marching, anisotropic), " << setup.stimuli.built.size()
                                                                                 << " sites/pathologies");
       const auto R = eikonal_activation(mesh, setup.eikonal, model_path);
-      for (Eigen::Index i = 0; i < act.size(); ++i) act[i] = R.activation_ms[i];
+      for (Eigen::Index i = 0; i < act.size(); ++i) {
+        act[i] = R.activation_ms[i];
+        count[i] = R.activation_ms[i] >= 0 ? 1 : 0;
+      }
       summary["wall_ms"] = R.wall_ms;
       if (!mechanics) {
         writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
@@ -140,6 +149,7 @@ int main(int argc, char** argv) {
         act[i] = R.activation_ms[i];
         rep[i] = R.repolarisation_ms[i];
         apd[i] = R.apd_ms[i];
+        count[i] = R.activation_count[i];
       }
       summary["steps"] = R.steps;
       summary["wall_ms"] = R.wall_ms;
@@ -225,9 +235,13 @@ int main(int argc, char** argv) {
     summary["activated_nodes"] = stats.activated;
     summary["nodes"] = mesh.point_count();
     summary["total_activation_time_ms"] = stats.total_ms;
+    summary["activation_count"] = {{"max", count.size() ? count.maxCoeff() : 0.0},
+                                   {"min", count.size() ? count.minCoeff() : 0.0},
+                                   {"nodes_activated_more_than_once", (count.array() > 1).count()}};
     writer->set_static_field("activation_time_ms", act);
     writer->set_static_field("repolarisation_time_ms", rep);
     writer->set_static_field("apd_ms", apd);
+    writer->set_static_field("activation_count", count);
     writer->set_metadata("summary", summary);
     writer->close();
     if (mechanics) write_csv(cycle_table, out_csv);

@@ -5,9 +5,22 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "tetmesh/quality.h"
 #include "tetmesh/structured.h"
+#include "tetmesh/tetrahedralize.h"
 
 namespace proheart {
+
+std::string calibration_mesh_name(CalibrationMesh m) {
+  return m == CalibrationMesh::kuhn_cable ? "cable" : "slab";
+}
+
+CalibrationMesh parse_calibration_mesh(const std::string& name, const std::string& source) {
+  if (name == "slab") return CalibrationMesh::unstructured_slab;
+  if (name == "cable") return CalibrationMesh::kuhn_cable;
+  throw InputError(source, "calibration_mesh",
+                   "unknown calibration mesh \"" + name + "\" (expected slab or cable)");
+}
 
 CableMeasurement measure_cable_cv(const CableParams& cp) {
   PROHEART_REQUIRE(cp.h > 0 && std::isfinite(cp.h), "cv calibration", "h", "must be > 0 mm");
@@ -48,6 +61,119 @@ CableMeasurement measure_cable_cv(const CableParams& cp) {
     return m;
   }
   m.cv_mm_per_ms = (mesh.points(n2, 0) - mesh.points(n1, 0)) / (r.activation_ms[n2] - r.activation_ms[n1]);
+  return m;
+}
+
+Vec3 slab_size_for_mean_edge(double h) {
+  const double side = std::max(14.0 * h, 10.0);
+  return Vec3(side, side, std::max(4.0 * h, 3.0));
+}
+
+namespace {
+
+TriMesh box_surface(const Vec3& size) {
+  TriMesh s;
+  s.V.resize(8, 3);
+  for (int v = 0; v < 8; ++v)
+    s.V.row(v) << (v & 1 ? size.x() : 0.0), (v & 2 ? size.y() : 0.0), (v & 4 ? size.z() : 0.0);
+  s.F.resize(12, 3);
+  // Outward, counter-clockwise seen from outside (vertex v = i + 2 j + 4 k at (i, j, k) * size).
+  s.F << 0, 2, 3, 0, 3, 1,  // z = 0
+      4, 5, 7, 4, 7, 6,     // z = size.z
+      0, 1, 5, 0, 5, 4,     // y = 0
+      2, 6, 7, 2, 7, 3,     // y = size.y
+      0, 4, 6, 0, 6, 2,     // x = 0
+      1, 3, 7, 1, 7, 5;     // x = size.x
+  return s;
+}
+
+}  // namespace
+
+Slab unstructured_slab(const SlabParams& sp) {
+  const double h = sp.mean_edge_mm;
+  PROHEART_REQUIRE(std::isfinite(h) && h > 1e-3 && h < 1e3, "cv calibration", "h",
+                   "mean edge must be in (0.001, 1000) mm, got " << h);
+  Slab S;
+  S.size_mm = sp.size_mm.minCoeff() > 0 ? sp.size_mm : slab_size_for_mean_edge(h);
+  PROHEART_REQUIRE(S.size_mm.allFinite() && S.size_mm.minCoeff() > 0 && S.size_mm.maxCoeff() < 1e5 * h,
+                   "cv calibration", "slab size", "must be positive and finite, at most 1e5 mean edges");
+  const TriMesh box = box_surface(S.size_mm);
+  TetCriteria c;
+  c.seed = sp.seed;
+  double cell = h / 1.3;  // Mesh_3's mean edge is about 1.3 times its cell size
+  double best_err = 1e300;
+  for (int m = 0; m < 3; ++m) {
+    c.cell_size_mm = c.facet_size_mm = cell;
+    c.facet_distance_mm = std::min(0.5, cell / 4);
+    TetMesh mesh = tetrahedralize_surface(box, c);
+    const double e = tet_quality(mesh).mean_edge_mm;
+    ++S.meshings;
+    const double err = std::abs(e - h) / h;
+    if (err < best_err) {
+      best_err = err;
+      S.mesh = std::move(mesh);
+      S.mean_edge_mm = e;
+      S.cell_size_mm = cell;
+    }
+    if (err <= sp.edge_rel_tol) break;
+    cell *= h / e;
+  }
+  return S;
+}
+
+CableMeasurement measure_planar_front_cv(const TetMesh& mesh, const MonodomainParams& ep,
+                                         const PlanarFrontParams& fp) {
+  PROHEART_REQUIRE(fp.axis.allFinite() && fp.axis.norm() > 0, "cv calibration", "axis", "must be a non-zero vector");
+  PROHEART_REQUIRE(fp.window_begin >= 0 && fp.window_begin < fp.window_end && fp.window_end <= 1, "cv calibration",
+                   "window", "must satisfy 0 <= begin < end <= 1");
+  const Vec3 a = fp.axis.normalized();
+  const Eigen::VectorXd s = mesh.points * a;
+  const double s0 = s.minCoeff(), L = s.maxCoeff() - s0;
+  PROHEART_REQUIRE(L > 0, "cv calibration", "mesh", "has no extent along the axis");
+  const double depth = fp.stimulus_depth_mm > 0 ? fp.stimulus_depth_mm : std::max(2.0, tet_quality(mesh).mean_edge_mm);
+  Stimulus st;
+  st.name = "planar front";
+  std::vector<int> window;
+  for (Eigen::Index i = 0; i < mesh.point_count(); ++i) {
+    const double x = s[i] - s0;
+    if (x <= depth + 1e-9) st.nodes.push_back(static_cast<int>(i));
+    if (x >= fp.window_begin * L && x <= fp.window_end * L) window.push_back(static_cast<int>(i));
+  }
+  PROHEART_REQUIRE(window.size() >= 2, "cv calibration", "mesh", "fewer than 2 nodes in the measurement window");
+  st.duration_ms = 2.0 * ep.units.ms_per_unit;
+  st.amplitude = 1.0;
+  const MonodomainSolver solver(mesh, ep, "planar front");
+  // Long enough for a front at a sixth of the continuous speed along this axis.
+  const Mat3 Dmean = [&] {
+    Mat3 D = Mat3::Zero();
+    for (Eigen::Index t = 0; t < mesh.tet_count(); ++t) D += diffusion_tensor(ep.conductivity, t);
+    return Mat3(D / static_cast<double>(mesh.tet_count()));
+  }();
+  const double c_model = bistable_front_speed(ep.model, std::max(a.dot(Dmean * a), 1e-12));
+  EpRunSettings rs;
+  rs.duration_ms = (4.0 + 6.0 * L / std::max(c_model, 1e-6)) * ep.units.ms_per_unit;
+  rs.stimuli = {st};
+  rs.stop_when_activated = window;
+  const EpResult r = solver.run(rs);
+  CableMeasurement m;
+  m.front_ms = static_cast<double>(r.steps) * ep.dt_ms;
+  double sx = 0, st_ = 0, sxx = 0, sxt = 0;
+  for (int i : window) {
+    const double t = r.activation_ms[i];
+    if (t < 0) {
+      m.blocked = true;
+      return m;
+    }
+    const double x = s[i] - s0;
+    sx += x, st_ += t, sxx += x * x, sxt += x * t;
+  }
+  const double n = static_cast<double>(window.size());
+  const double slope = (sxt - sx * st_ / n) / (sxx - sx * sx / n);  // ms per mm
+  if (!(slope > 0)) {
+    m.blocked = true;
+    return m;
+  }
+  m.cv_mm_per_ms = 1.0 / slope;
   return m;
 }
 
@@ -110,42 +236,124 @@ CvCalibrationResult calibrate_conduction(const CvCalibrationParams& p) {
   PROHEART_REQUIRE(p.target_cv_across_mm_per_ms >= 0 && p.target_cv_across_mm_per_ms <= p.target_cv_mm_per_ms,
                    "cv calibration", "target_cv_across",
                    "must be in [0, target_cv] (0: keep r), got " << p.target_cv_across_mm_per_ms);
+  Stopwatch watch;
   CvCalibrationResult R;
+  R.mesh = p.mesh;
   R.d0_analytic = d0_for_front_speed(p.ep.model, p.target_cv_mm_per_ms, p.ep.units.ms_per_unit);
   PROHEART_REQUIRE(p.h > 0 && std::isfinite(p.h), "cv calibration", "h", "mean edge length must be > 0 mm, got " << p.h);
-  CableParams cp;
-  cp.h = cable_cell_for_mean_edge(p.h);
-  cp.ep = p.ep;
-  // Along the fibre the cable's front sees D = d0; across it D = d0 r. The two are independent
-  // 1D problems: d0 first, then r = D_across / d0.
-  cp.across = false;
-  cp.ep.conductivity.r = 1.0;
-  R.d0 = solve_diffusivity(
-      [&](double D) {
-        cp.ep.conductivity.d0 = D;
-        return measure_cable_cv(cp);
-      },
-      R.d0_analytic, 1e3 * R.d0_analytic, p.target_cv_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations,
-      R.cv_along, "target_cv", p.h);
-  cp.ep.conductivity.d0 = R.d0;
-  cp.across = true;
-  if (p.target_cv_across_mm_per_ms > 0) {
-    const double ratio = p.target_cv_across_mm_per_ms / p.target_cv_mm_per_ms;
-    const double D = solve_diffusivity(
-        [&](double Dx) {
-          cp.ep.conductivity.r = Dx / R.d0;
+  const double ratio = p.target_cv_across_mm_per_ms / p.target_cv_mm_per_ms;
+  if (p.mesh == CalibrationMesh::kuhn_cable) {
+    CableParams cp;
+    cp.h = cable_cell_for_mean_edge(p.h);
+    cp.ep = p.ep;
+    R.mesh_tets = 6L * std::max(3L, std::lround(std::max(20 * cp.h, 20.0) / cp.h));
+    R.mesh_mean_edge_mm = p.h;
+    // Along the fibre the cable's front sees D = d0; across it D = d0 r. The two are independent
+    // 1D problems: d0 first, then r = D_across / d0.
+    cp.across = false;
+    cp.ep.conductivity.r = 1.0;
+    R.d0 = solve_diffusivity(
+        [&](double D) {
+          cp.ep.conductivity.d0 = D;
           return measure_cable_cv(cp);
         },
-        R.d0 * ratio * ratio, R.d0, p.target_cv_across_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations,
-        R.cv_across, "target_cv_across", p.h);
-    R.r = D / R.d0;
-  } else {
-    R.r = p.ep.conductivity.r;
-    cp.ep.conductivity.r = R.r;
-    const CableMeasurement m = measure_cable_cv(cp);
-    R.cv_across = m.blocked ? 0.0 : m.cv_mm_per_ms;
-    ++R.iterations;
+        R.d0_analytic, 1e3 * R.d0_analytic, p.target_cv_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations,
+        R.cv_along, "target_cv", p.h);
+    cp.ep.conductivity.d0 = R.d0;
+    cp.across = true;
+    if (p.target_cv_across_mm_per_ms > 0) {
+      const double D = solve_diffusivity(
+          [&](double Dx) {
+            cp.ep.conductivity.r = Dx / R.d0;
+            return measure_cable_cv(cp);
+          },
+          R.d0 * ratio * ratio, R.d0, p.target_cv_across_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations,
+          R.cv_across, "target_cv_across", p.h);
+      R.r = D / R.d0;
+    } else {
+      R.r = p.ep.conductivity.r;
+      cp.ep.conductivity.r = R.r;
+      const CableMeasurement m = measure_cable_cv(cp);
+      R.cv_across = m.blocked ? 0.0 : m.cv_mm_per_ms;
+      ++R.iterations;
+    }
+    R.wall_ms = watch.elapsed_ms();
+    return R;
   }
+
+  // Unstructured slab: fronts along x, the fibres along x (along) or y (across). On such tets
+  // each velocity depends on both diffusivities (the along-fibre one leaks into the front across
+  // the fibres, see the header), so the two 1D searches alternate (Gauss-Seidel) until a round
+  // accepts both start values: the last values measured then meet both targets.
+  SlabParams sp;
+  sp.mean_edge_mm = p.h;
+  sp.seed = p.slab_seed;
+  sp.size_mm = p.slab_size_mm;
+  const Slab slab = unstructured_slab(sp);
+  R.mesh_tets = slab.mesh.tet_count();
+  R.mesh_mean_edge_mm = slab.mean_edge_mm;
+  PROHEART_DEBUG("cv calibration: slab " << slab.size_mm.transpose() << " mm, " << slab.mesh.tet_count()
+                                         << " tets, mean edge " << slab.mean_edge_mm << " mm (cell size "
+                                         << slab.cell_size_mm << " mm, " << slab.meshings << " meshings) in "
+                                         << watch.elapsed_ms() << " ms");
+  MonodomainParams ep = p.ep;
+  ep.conductivity.tet_scale.clear();
+  const Eigen::Index M = slab.mesh.tet_count();
+  // One velocity = the mean of the in-plane front directions (x, y) and, across, of the two
+  // transverse fibre directions (in the plane, through the thickness): one slab's realisation
+  // varies by +-3 % from one front to another (measured, see the header); the mean by about 1 %.
+  auto measure = [&](double d0, double r, bool across) {
+    ep.conductivity.d0 = d0;
+    ep.conductivity.r = r;
+    ep.conductivity.fibres.resize(M, 3);
+    struct Run {
+      Vec3 fibre, front;
+    };
+    const std::vector<Run> runs =
+        across ? std::vector<Run>{{Vec3::UnitY(), Vec3::UnitX()}, {Vec3::UnitZ(), Vec3::UnitX()},
+                                  {Vec3::UnitX(), Vec3::UnitY()}, {Vec3::UnitZ(), Vec3::UnitY()}}
+               : std::vector<Run>{{Vec3::UnitX(), Vec3::UnitX()}, {Vec3::UnitY(), Vec3::UnitY()}};
+    CableMeasurement mean;
+    for (const Run& run : runs) {
+      for (Eigen::Index t = 0; t < M; ++t) ep.conductivity.fibres.row(t) = run.fibre.transpose();
+      PlanarFrontParams fp;
+      fp.axis = run.front;
+      const CableMeasurement m = measure_planar_front_cv(slab.mesh, ep, fp);
+      mean.front_ms += m.front_ms;
+      if (m.blocked) {
+        mean.blocked = true;
+        mean.cv_mm_per_ms = 0;
+        return mean;
+      }
+      mean.cv_mm_per_ms += m.cv_mm_per_ms / static_cast<double>(runs.size());
+    }
+    return mean;
+  };
+  double d0 = R.d0_analytic;
+  double r = p.target_cv_across_mm_per_ms > 0 ? ratio * ratio : p.ep.conductivity.r;
+  for (int round = 0; round < 6; ++round) {
+    const int before = R.iterations;
+    d0 = solve_diffusivity([&](double D) { return measure(D, r, false); }, d0, 1e3 * R.d0_analytic,
+                           p.target_cv_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations, R.cv_along,
+                           "target_cv", p.h);
+    const bool along_kept = R.iterations == before + 1;
+    if (p.target_cv_across_mm_per_ms > 0) {
+      const int mid = R.iterations;
+      const double Dx = solve_diffusivity([&](double D) { return measure(d0, D / d0, true); }, d0 * r, d0,
+                                          p.target_cv_across_mm_per_ms, p.rel_tol, p.max_iterations, R.iterations,
+                                          R.cv_across, "target_cv_across", p.h);
+      r = Dx / d0;
+      if (along_kept && R.iterations == mid + 1) break;
+    } else {
+      const CableMeasurement m = measure(d0, r, true);
+      R.cv_across = m.blocked ? 0.0 : m.cv_mm_per_ms;
+      ++R.iterations;
+      if (along_kept) break;
+    }
+  }
+  R.d0 = d0;
+  R.r = r;
+  R.wall_ms = watch.elapsed_ms();
   return R;
 }
 

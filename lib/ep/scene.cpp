@@ -35,7 +35,7 @@ const std::set<std::string>& ep_scene_keys() {
   static const std::set<std::string> keys = {
       "ep_model", "scheme", "dt_ms",     "duration_ms",   "apd_ms",        "ms_per_unit",
       "cv_mm_per_ms", "cv_across_mm_per_ms", "r", "calibrate", "d0", "default_sites",
-      "stimuli",  "pathologies", "outputs", "linear_solver"};
+      "stimuli",  "pathologies", "outputs", "linear_solver", "calibration_mesh"};
   return keys;
 }
 
@@ -146,6 +146,9 @@ EpScene parse_ep_scene(const json& j, const std::string& src, const std::set<std
   s.calibrate = scene_bool(j, "calibrate", true, src, "");
   PROHEART_REQUIRE(!(s.d0_mm2_per_unit && j.contains("calibrate") && s.calibrate), src, "calibrate",
                    "calibrate is true but d0 is given (an explicit d0 is not calibrated)");
+  s.calibration_mesh = parse_calibration_mesh(scene_string(j, "calibration_mesh", "cable", src, ""), src);
+  PROHEART_REQUIRE(!(s.d0_mm2_per_unit && j.contains("calibration_mesh")), src, "calibration_mesh",
+                   "an explicit d0 is not calibrated: calibration_mesh needs the calibration");
   s.default_sites = scene_bool(j, "default_sites", true, src, "");
   const json& outputs = scene_object(j, "outputs", src, "");
   check_keys(outputs, {"save_interval_ms"}, src, "outputs");
@@ -285,7 +288,9 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
     cp.ep = mp;
     cp.ep.conductivity.fibres.resize(0, 3);
     cp.ep.conductivity.tet_scale.clear();
-    PROHEART_INFO("calibrating d0 and r on cables of h = " << cp.h << " mm for " << cv << " / " << cv_across
+    cp.mesh = scene.calibration_mesh;
+    PROHEART_INFO("calibrating d0 and r on " << (cp.mesh == CalibrationMesh::kuhn_cable ? "Kuhn cables" : "an unstructured slab")
+                                             << " of mean edge " << cp.h << " mm for " << cv << " / " << cv_across
                                                            << " mm/ms along / across, " << scheme_name(scene.scheme)
                                                            << ", dt " << scene.dt_ms << " ms");
     const auto cal = calibrate_conduction(cp);
@@ -293,7 +298,10 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
     mp.conductivity.r = cal.r;
     S.calibration = cal;
     S.calibration_h_mm = cp.h;
-    S.stimuli.built.push_back("CV calibration (d0 " + std::to_string(cal.d0) + ", r " + std::to_string(cal.r) + ")");
+    PROHEART_INFO("calibrated: d0 " << cal.d0 << " mm^2/unit, r " << cal.r << " (" << cal.iterations << " runs on "
+                                    << cal.mesh_tets << " tets, " << cal.wall_ms / 1000 << " s)");
+    S.stimuli.built.push_back("CV calibration on a " + calibration_mesh_name(cal.mesh) + " (d0 " + std::to_string(cal.d0) +
+                              ", r " + std::to_string(cal.r) + ")");
   } else {
     mp.conductivity.d0 = d0_for_front_speed(ap, cv, S.ms_per_unit);
   }
@@ -316,8 +324,17 @@ json ep_setup_summary(const EpSetup& S) {
     const auto& mp = S.monodomain;
     if (S.calibration) {
       const auto& cal = *S.calibration;
-      s["calibration"] = {{"h_mm", S.calibration_h_mm}, {"d0", cal.d0},           {"r", cal.r},
-                          {"d0_analytic", cal.d0_analytic}, {"cv_along", cal.cv_along}, {"cv_across", cal.cv_across}};
+      s["calibration"] = {{"mesh", calibration_mesh_name(cal.mesh)},
+                          {"h_mm", S.calibration_h_mm},
+                          {"mesh_tets", cal.mesh_tets},
+                          {"mesh_mean_edge_mm", cal.mesh_mean_edge_mm},
+                          {"d0", cal.d0},
+                          {"r", cal.r},
+                          {"d0_analytic", cal.d0_analytic},
+                          {"cv_along", cal.cv_along},
+                          {"cv_across", cal.cv_across},
+                          {"runs", cal.iterations},
+                          {"wall_ms", cal.wall_ms}};
     }
     s["d0_mm2_per_unit"] = mp.conductivity.d0;
     s["d0_mm2_per_ms"] = mp.conductivity.d0 / S.ms_per_unit;

@@ -18,8 +18,13 @@
 //   cv_mm_per_ms         number   target velocity along the fibres, mm/ms, > 0              [0.6]
 //   cv_across_mm_per_ms  number   target velocity across, mm/ms, in (0, cv_mm_per_ms] [cv sqrt(r)]
 //   r                    number   conductivity ratio across/along, in (0, 1]                [0.25]
-//   calibrate            bool     calibrate d0 and r on cables of the mesh's mean edge, scheme and
-//                                 dt (aliev-panfilov; not true with d0)                     [true]
+//   calibrate            bool     calibrate d0 and r for the mesh's mean edge, scheme and dt
+//                                 (aliev-panfilov; not true with d0)                        [true]
+//   calibration_mesh     string   cable: on Kuhn-split structured cables (planar fronts right on
+//                                 structured meshes; +40 % across on Mesh_3's at 4 mm); slab: on a
+//                                 box meshed as the models are (CGAL Mesh_3, the mean edge of the
+//                                 model: planar fronts right within 3 %, but hearts slower; see
+//                                 ep/cv_calibration.h)                                     [cable]
 //   d0                   number   explicit d0, mm^2 per model time unit, > 0: no calibration [none]
 //   linear_solver        string   cg | cholmod (implicit schemes)                           [cg]
 //   default_sites        bool     Durrer-like LV/RV endocardial sites from lv_endo/rv_endo [true]
@@ -111,6 +116,7 @@ struct EpScene {
   double cv_across_mm_per_ms = 0.3;         ///< default cv sqrt(r)
   double r = 0.25;
   bool calibrate = true;
+  CalibrationMesh calibration_mesh = CalibrationMesh::kuhn_cable;
   std::optional<double> d0_mm2_per_unit;    ///< explicit d0 (mm^2 per model time unit)
   EpLinearSolver linear_solver = EpLinearSolver::cg;
   bool default_sites = true;
@@ -164,8 +170,8 @@ struct EpSetup {
 };
 
 /// parse -> build: resolves the stimuli and builds the parameters of the scene's model
-/// (calibrating the conductivity on cables of the mesh's mean edge when the scene asks; that
-/// runs cable simulations). `fibres`: #M unit fibres (required unless ep_model is none).
+/// (calibrating the conductivity on a slab or cables of the mesh's mean edge when the scene asks;
+/// that runs front simulations). `fibres`: #M unit fibres (required unless ep_model is none).
 /// ep_model none: an EpSetup with nothing built.
 EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh,
                        const std::map<std::string, Triangles>& surfaces, const std::vector<int>& labels,
@@ -173,7 +179,8 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh,
 
 /// The setup's part of a run summary: ep_model, built, ms_per_unit, cv_target_mm_per_ms,
 /// cv_across_target_mm_per_ms, r; aliev-panfilov also d0_mm2_per_unit, d0_mm2_per_ms, scheme,
-/// dt_ms and calibration {h_mm, d0, r, d0_analytic, cv_along, cv_across} when calibrated.
+/// dt_ms and calibration {mesh, h_mm, mesh_tets, mesh_mean_edge_mm, d0, r, d0_analytic, cv_along,
+/// cv_across, runs, wall_ms} when calibrated.
 nlohmann::json ep_setup_summary(const EpSetup& setup);
 
 /// V in mV of a frame of u (model units): units.rest_mV + units.amplitude_mV u.

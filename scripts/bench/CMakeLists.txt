@@ -5,6 +5,9 @@ target_link_libraries(bench_marching_cubes_driver PRIVATE proheart_surface)
 # Electrophysiology benchmark (scripts/bench/bench_ep.sh).
 add_executable(bench_ep bench_ep.cpp)
 target_link_libraries(bench_ep PRIVATE proheart_ep proheart_io)
+# Conduction velocity on slabs meshed by mesh-from-image (scripts/bench/bench_cv.sh).
+add_executable(bench_cv bench_cv.cpp)
+target_link_libraries(bench_cv PRIVATE proheart_ep proheart_io)
 # Distance transform and ball morphology benchmark (scripts/bench/bench_morphology.py).
 add_executable(bench_morphology_driver bench_morphology_driver.cpp)
 target_link_libraries(bench_morphology_driver PRIVATE proheart_image)

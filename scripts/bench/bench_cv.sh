@@ -1,0 +1,57 @@
+#!/bin/bash
+# Conduction velocity on unstructured meshes: builds mesh-from-image and the bench_cv driver
+# (scripts/bench/bench_cv.cpp) in a proheart build folder, makes slab label images (1 mm voxels,
+# 80 x 80 x 16 mm, along the image axes and rotated by 30 degrees about z), meshes each with
+# mesh-from-image --no-anatomy at three cell sizes (mean edge 4, 2.7 and 2 mm), and measures on
+# each the planar-front velocities along and across uniform fibres with d0 and r calibrated for
+# the default scene (0.6 / 0.3 mm/ms, Strang dt 0.5 ms) on Kuhn cables (the former calibration)
+# and on an unstructured slab (the default). Writes scripts/bench/results/cv.md (+ cv.csv).
+#   Usage: scripts/bench/bench_cv.sh [BUILD_DIR]      (default: build)
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+src="$(cd "$here/../.." && pwd)"
+build="${1:-$src/build}"
+cmake --build "$build" --target mesh-from-image bench_cv -j2 >/dev/null
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+source "$here/sample_heart.sh"
+machine="$(machine_line "$build")"
+csv="$here/results/cv.csv"
+mkdir -p "$here/results"
+echo "mean_edge_mm,tets,angle_deg,calibration,calibration_tets,d0,r,calibration_s,runs,cv_along,cv_across" >"$csv"
+for angle in 0 30; do
+  "$build/bin/bench_cv" slab-image "$work/slab$angle.nii.gz" 80 80 16 "$angle"
+  for cell in 3 2 1.5; do
+    # --decimate-faces 0: the faces are planes, which the decimation keeps (Hausdorff 1e-13 mm)
+    # at ~10 s a slab; rotated, the staircase of the voxels is the domain's surface.
+    "$build/bin/mesh-from-image" "$work/slab$angle.nii.gz" --labels 1 --no-anatomy --cell-size "$cell" \
+      --decimate-faces 0 --out "$work/m$angle-$cell" -q >/dev/null
+    "$build/bin/bench_cv" measure "$work/m$angle-$cell/heart.h5" "$angle" cable slab | tee -a "$csv"
+  done
+done
+/usr/bin/python3 - "$csv" "$here/results/cv.md" "$machine" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+out = open(sys.argv[2], "w")
+out.write("# Conduction velocity on unstructured meshes (`scripts/bench/bench_cv.sh`)\n\n")
+out.write(sys.argv[3] + "\n\n")
+out.write("Slabs 80 x 80 x 16 mm (label images of 1 mm voxels, along the image axes and rotated by 30 degrees "
+          "about z) meshed by `mesh-from-image --labels 1 --no-anatomy --cell-size C --decimate-faces 0` "
+          "(C = 3, 2, 1.5 mm); uniform fibres along the slab's first axis. Default scene: 0.6 / 0.3 mm/ms "
+          "along / across, Strang at dt 0.5 ms, APD 300 ms; d0 and r calibrated by `build_ep_setup` for the "
+          "mesh's mean edge on Kuhn cables (`calibration_mesh: cable`, the former calibration) or on an "
+          "unstructured slab (`slab`, the default). Velocities: planar fronts from the slab's faces, "
+          "1 / slope of activation time against position over the middle third (`measure_planar_front_cv`).\n\n")
+out.write("| mean edge (mm) | tets | fibres | calibration | calibration tets | d0 (mm^2/unit) | r | calibration (s) "
+          "| runs | CV along (mm/ms) | CV across (mm/ms) | along error | across error | across / along |\n")
+out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+for r in rows:
+    a, x = float(r["cv_along"]), float(r["cv_across"])
+    fib = "along x" if float(r["angle_deg"]) == 0 else "at %s deg" % r["angle_deg"]
+    out.write("| %.2f | %s | %s | %s | %s | %.3f | %.3f | %.2f | %s | %.4f | %.4f | %+.1f %% | %+.1f %% | %.3f |\n" % (
+        float(r["mean_edge_mm"]), r["tets"], fib, r["calibration"], r["calibration_tets"], float(r["d0"]),
+        float(r["r"]), float(r["calibration_s"]), r["runs"], a, x, 100 * (a / 0.6 - 1), 100 * (x / 0.3 - 1),
+        x / a if a > 0 else 0))
+out.write("\nThe same rows: `cv.csv`. Requested: within 3 % along and across, ratio within 0.03 of 0.5.\n")
+PY
+cat "$here/results/cv.md"
