@@ -460,13 +460,17 @@ ImageForceField::ImageForceField(const TetMesh& mesh, const std::map<std::string
     if (sample_intensity(f0, c, I)) myo.push_back(I);
   }
   intensities_.myocardium = median(myo);
-  const double myo_sigma = robust_sigma(myo);
+  // Per region, the wall just inside its surface (probe_mm deep) and what lies beyond it
+  // (outside_probe_mm out): a thin or faint part of the wall (the RV free wall, faint in SPECT)
+  // has its own intensity, which the whole myocardium's median would hide.
   const Points N0 = surface_normals(surf_, mesh.points);
-  std::array<std::vector<double>, kForceRegions.size()> outside;
+  std::array<std::vector<double>, kForceRegions.size()> inside, outside;
   for (std::size_t i = 0; i < surf_.nodes.size(); ++i) {
     float I;
-    const Vec3 x = mesh.points.row(surf_.nodes[i]).transpose() + p_.outside_probe_mm * N0.row(static_cast<Eigen::Index>(i)).transpose();
-    if (sample_intensity(f0, x, I)) outside[static_cast<std::size_t>(surf_.region[i])].push_back(I);
+    const Vec3 x = mesh.points.row(surf_.nodes[i]).transpose(), n = N0.row(static_cast<Eigen::Index>(i)).transpose();
+    const auto r = static_cast<std::size_t>(surf_.region[i]);
+    if (sample_intensity(f0, x + p_.outside_probe_mm * n, I)) outside[r].push_back(I);
+    if (sample_intensity(f0, x - p_.probe_mm * n, I)) inside[r].push_back(I);
   }
   const double sigma_edge = std::max(p_.smoothing_sigma_mm, 0.5);
   for (std::size_t r = 0; r < kForceRegions.size(); ++r) {
@@ -474,14 +478,14 @@ ImageForceField::ImageForceField(const TetMesh& mesh, const std::map<std::string
     const std::string& name = kForceRegions[r];
     const RegionForceParams& rp = p_.regions.at(name);
     BoundaryCriteria& c = criteria_[r];
-    c.inside_intensity = intensities_.myocardium;
+    c.inside_intensity = median(inside[r]);
     c.outside_intensity = median(outside[r]);
     const double contrast = std::abs(c.outside_intensity - c.inside_intensity);
-    const double spread = 0.5 * (myo_sigma + robust_sigma(outside[r]));
+    const double spread = 0.5 * (robust_sigma(inside[r]) + robust_sigma(outside[r]));
     c.usable = contrast >= p_.min_contrast_to_noise * spread && contrast > 0;
     intensities_.contrast_to_noise[name] = spread > 0 ? contrast / spread : (contrast > 0 ? 1e300 : 0.0);
     if (!c.usable)
-      PROHEART_WARN("image forces: region " << name << " has no usable contrast on the first frame (myocardium "
+      PROHEART_WARN("image forces: region " << name << " has no usable contrast on the first frame (wall "
                                             << c.inside_intensity << ", outside " << c.outside_intensity
                                             << ", spread " << spread << "): no force there");
     c.polarity = rp.polarity != 0 ? rp.polarity : (c.outside_intensity >= c.inside_intensity ? 1 : -1);
@@ -490,6 +494,7 @@ ImageForceField::ImageForceField(const TetMesh& mesh, const std::map<std::string
     c.probe_mm = p_.probe_mm;
     c.step_mm = p_.sample_step_mm;
     intensities_.outside[name] = c.outside_intensity;
+    intensities_.inside[name] = c.inside_intensity;
     intensities_.polarity[name] = c.polarity;
     intensities_.gradient_threshold[name] = c.gradient_threshold;
   }
@@ -593,6 +598,7 @@ nlohmann::json ImageForceField::describe() const {
     if (count == 0) continue;
     j["regions"][name]["nodes"] = count;
     j["regions"][name]["outside_intensity"] = intensities_.outside.at(name);
+    j["regions"][name]["inside_intensity"] = intensities_.inside.at(name);
     j["regions"][name]["polarity_used"] = intensities_.polarity.at(name);
     j["regions"][name]["gradient_threshold_per_mm"] = intensities_.gradient_threshold.at(name);
     j["regions"][name]["contrast_to_noise"] = intensities_.contrast_to_noise.at(name);

@@ -16,7 +16,9 @@
 // polarity is the expected sign of dI/dn: +1 where the outside is brighter than the muscle
 // (cine MRI endocardium: blood brighter), -1 where it is darker (epicardium: background). By
 // default it comes from the region intensities estimated on the first frame from the initial
-// model (estimate_region_intensities), so a modality with dark blood (SPECT) needs no setting.
+// model: per region, the medians probe_mm inside its surface (the wall) and outside_probe_mm
+// beyond it, so a modality with dark blood (SPECT) needs no setting, and a region with too little
+// contrast for the noise (min_contrast_to_noise) gets no force.
 // A gradient peak's offset is refined to where the intensity crosses half-way between its
 // values one probe before and after (exact for a blurred step); the nearest peak wins (the
 // seed: "the closest image boundary"). When no peak passes, the fallback is the nearest crossing,
@@ -133,7 +135,7 @@ struct BoundaryCriteria {
   int polarity = 1;                ///< expected sign of dI/dn (+1 or -1)
   double gradient_threshold = 0;   ///< intensity/mm
   double min_cosine = 0.5;
-  double inside_intensity = 0;     ///< myocardium (median)
+  double inside_intensity = 0;     ///< the wall just inside the region (median)
   double outside_intensity = 0;    ///< beyond the surface (median)
   double probe_mm = 2.0;
   double step_mm = 0.5;
@@ -158,9 +160,10 @@ struct FrameBracket {
 };
 FrameBracket bracket_frames(const std::vector<double>& times_ms, double t_ms);
 
-/// The median intensities of a region and of the myocardium, on one frame.
+/// The median intensities of the regions and of the myocardium, on one frame.
 struct RegionIntensities {
-  double myocardium = 0;       ///< median over the tets' centroids
+  double myocardium = 0;       ///< median over the tets' centroids (for the summary)
+  std::map<std::string, double> inside;   ///< per region: median at probe_mm inside (the wall)
   std::map<std::string, double> outside;  ///< per region: median at outside_probe_mm along the normal
   std::map<std::string, int> polarity;    ///< the polarity used per region
   std::map<std::string, double> gradient_threshold;  ///< intensity/mm

@@ -42,6 +42,7 @@ nlohmann::json read_json(const fs::path& p) {
 /// times, so a rebuilt mesher or phantom makes a new case.
 struct PhantomCase {
   fs::path dir, model_path, sequence_path, truth_path, ed_labels_path;
+  fs::path spect_path, spect_truth_path;  ///< SPECT-like: 4.5 mm voxels, psf 5 mm, faint RV wall
 };
 
 const PhantomCase& phantom_case() {
@@ -50,7 +51,7 @@ const PhantomCase& phantom_case() {
       return std::to_string(fs::last_write_time(test::tools_dir() / tool).time_since_epoch().count());
     };
     const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
-    const fs::path final_dir = root / ("segment-phantom-case-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
+    const fs::path final_dir = root / ("segment-phantom-case-v2-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
     if (!fs::exists(final_dir / "done")) {
       const fs::path mine = root / ("segment-phantom-making-" + std::to_string(::getpid()));
       fs::remove_all(mine);
@@ -61,6 +62,9 @@ const PhantomCase& phantom_case() {
                                                         "' --modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 3 "
                                                         "--no-surfaces -q");
       EXPECT_EQ(s.status, 0) << s.output;
+      const auto sp = test::run_tool("make-phantom", "--out '" + (mine / "spect").string() +
+                                                         "' --modality spect --spacing 4.5 4.5 4.5 --frames 10 --no-surfaces -q");
+      EXPECT_EQ(sp.status, 0) << sp.output;
       std::ofstream(mine / "done") << "ok\n";
       std::error_code ec;
       fs::rename(mine, final_dir, ec);  // fails if another process was first: use its case
@@ -72,6 +76,8 @@ const PhantomCase& phantom_case() {
     c.sequence_path = final_dir / "cine" / "image.nii.gz";
     c.truth_path = final_dir / "cine" / "truth.json";
     c.ed_labels_path = final_dir / "ed" / "labels.nii.gz";
+    c.spect_path = final_dir / "spect" / "image.nii.gz";
+    c.spect_truth_path = final_dir / "spect" / "truth.json";
     return c;
   }();
   return c;
@@ -184,21 +190,53 @@ TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
   const double ed_error = std::abs(pro.frames[0].lv_volume_ml - truth["frames"][0]["lv_volume_ml"].get<double>());
   EXPECT_LT(ed_error, 8.0);
   // The pro-active model follows the volume curve and recovers the EF (truth 60 %) and the ES
-  // volume (measured: EF 54.6 %, ES error 4.5 mL, largest frame error 6.5 mL).
+  // volume (measured: EF 54.5 %, ES error 4.6 mL, largest frame error 6.7 mL).
   EXPECT_LT(std::abs(ep.ef_points), 8.0);
   EXPECT_LT(ep.es_abs_ml, 8.0);
   EXPECT_LT(ep.max_abs_ml, 10.0);
-  // It beats the passive model at end-systole by far (measured 4.5 against 23.9 mL): the image
+  // It beats the passive model at end-systole by far (measured 4.6 against 24.2 mL): the image
   // forces only correct a motion the model already makes (seed 6.2).
   EXPECT_LT(ep.es_abs_ml, es.es_abs_ml - 10.0);
   EXPECT_LT(std::abs(ep.ef_points), std::abs(es.ef_points));
   // The same at the surface: the pro-active LV endocardium is nearer the true one at ES.
   EXPECT_LT(sp.mean_mm, ss.mean_mm);
-  EXPECT_LT(sp.mean_mm, 2.0);  // measured 1.02 mm (passive 3.55 mm)
+  EXPECT_LT(sp.mean_mm, 2.0);  // measured 1.04 mm (passive 3.59 mm)
   // The model alone contracts (its EF is its contractility's) but does not follow the image's
   // timing: its volume curve is far from the truth's at some frame.
   EXPECT_GT(ea.ef, 30.0);
   EXPECT_LT(ep.max_abs_ml, ea.max_abs_ml);
+}
+
+TEST(SegmentPhantom, SpectFaintRightVentricleGetsNoForceAndProactiveStillWins) {
+  // SPECT-like: bright LV wall on dark blood (the endocardium's polarity found reversed from the
+  // images), the RV wall faint (35 against the LV's 100, blurred by a 5 mm PSF): the regions that
+  // the modality does not show get no force, and the pro-active model still follows the LV.
+  const PhantomCase& c = phantom_case();
+  const HeartModel model = read_heart_model(c.model_path);
+  const Sequence4 seq = read_sequence(c.spect_path);
+  const nlohmann::json truth = read_json(c.spect_truth_path);
+  SegmentationModelInput in;
+  in.mesh = &model.mesh;
+  in.surfaces = model.surfaces;
+  in.fibres = model.fibres;
+  in.source = c.model_path.string();
+  auto run = [&](SegmentationModel m) {
+    SegmentationParams p;
+    p.model = m;
+    return segment_sequence(in, seq.frames, seq.times_ms, p, c.spect_path.string());
+  };
+  const SegmentationResult pro = run(SegmentationModel::proactive), pas = run(SegmentationModel::passive);
+  const Errors ep = lv_errors(pro, truth), es = lv_errors(pas, truth);
+  print("proactive", pro, ep, truth);
+  print("passive", pas, es, truth);
+  const auto& regions = pro.summary["image_forces"]["regions"];
+  EXPECT_EQ(regions["lv_endo"]["polarity_used"], -1);  // dark blood inside a bright wall
+  EXPECT_TRUE(regions["lv_endo"]["usable"].get<bool>());
+  EXPECT_FALSE(regions["rv_endo"]["usable"].get<bool>());
+  // Measured: proactive ES error 2.8 mL, EF 55.9 %; passive 26.3 mL, EF 38.8 %.
+  EXPECT_LT(ep.es_abs_ml, es.es_abs_ml - 10.0);
+  EXPECT_LT(std::abs(ep.ef_points), 8.0);
+  EXPECT_GT(std::abs(es.ef_points), std::abs(ep.ef_points));
 }
 
 TEST(SegmentSequenceTool, SeriesIsAValidInputOfHeartReport) {
