@@ -33,8 +33,11 @@
 // two in-plane front directions and, across, of the in-plane and through-thickness fibres (2 and
 // 4 fronts); each velocity depends on both d0 and r on such tets, so the two searches alternate
 // until both hold (10-20 runs, 1-2 s). Measured on mesh-from-image slabs of mean edge 2-4 mm,
-// fibres along x and at 30 and 60 degrees: both velocities within 3 % of the request (mostly
-// 1.5 %), ratio within 0.02 (scripts/bench/results/cv.md, tests/ep/test_unstructured_cv.cpp).
+// fibres along x and at 30 and 60 degrees: along within 1.2 %, across within 3 % on 15 of 16
+// slabs and +3.7 % on one (a 4 mm slab is itself +-3 % from the next), ratio within 0.02
+// (scripts/bench/results/cv.md, tests/ep/test_unstructured_cv.cpp). A slab twice as large
+// (20 h square, 4-5 s) gives the same r within 0.004: the spread is the model's, not the
+// calibration's.
 // At 5.8 mm it is -7 % / -14 % (the slab is thicker in tets than the model's walls).
 // Why the cables stay the default: on the sample heart (LDRB fibres, Durrer sites) the slab makes
 // the beat slower, not the cables faster. Total activation time with the default scene, mean edge

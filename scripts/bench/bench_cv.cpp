@@ -1,15 +1,15 @@
 // Conduction velocity on the meshes users make (scripts/bench/bench_cv.sh): planar fronts on
 // slabs meshed by mesh-from-image, with d0 and r calibrated as simulate-heart calibrates them for
 // the default scene (0.6 / 0.3 mm/ms along / across, Strang at dt 0.5 ms, APD 300 ms), on Kuhn
-// cables (the former calibration) or on an unstructured slab (the default), and the velocities
+// cables (the default calibration) or on an unstructured slab (calibration_mesh slab), and the velocities
 // the fronts then run at along and across the fibres.
 //
 //   bench_cv slab-image OUT.nii.gz LX LY LZ ANGLE_DEG
 //       a label image (1 mm voxels, label 1) of the box LX x LY x LZ mm rotated by ANGLE_DEG about z
 //   bench_cv measure MODEL.h5 ANGLE_DEG [cable|slab ...]
 //       the model (mesh-from-image of such an image): fibres along the box's first axis
-//       a = (cos, sin, 0); along: a front from the face normal to a; across: fibres still along
-//       a, a front from the face normal to b = (-sin, cos, 0). One CSV line per calibration mesh:
+//       a = (cos, sin, 0); along: fronts from the two faces normal to a (their mean); across:
+//       fibres still along a, fronts from the two faces normal to b = (-sin, cos, 0). One CSV line per calibration mesh:
 //       mean_edge_mm,tets,angle_deg,calibration,calibration_tets,d0,r,calibration_s,runs,cv_along,cv_across
 //   bench_cv slab-noise H LX LY LZ D0 R
 //       one calibration slab (mean edge H, box LX x LY x LZ mm) at fixed d0, r: the velocities of
@@ -69,11 +69,19 @@ int measure(const std::string& model_path, double angle_deg, std::vector<std::st
     const EpScene sc = parse_ep_scene(scene, "bench scene");
     const EpSetup setup = build_ep_setup(sc, mesh, {}, {}, fibres, model_path);
     MonodomainParams mp = setup.monodomain;
-    PlanarFrontParams along, across;
-    along.axis = a;
-    across.axis = b;
-    const CableMeasurement ma = measure_planar_front_cv(mesh, mp, along);
-    const CableMeasurement mx = measure_planar_front_cv(mesh, mp, across);
+    // The slab's velocity along an axis: the mean of the fronts from the two opposite faces.
+    auto both_ways = [&](const Vec3& axis) {
+      CableMeasurement m;
+      for (double sign : {1.0, -1.0}) {
+        PlanarFrontParams fp;
+        fp.axis = sign * axis;
+        const CableMeasurement one = measure_planar_front_cv(mesh, mp, fp);
+        m.blocked = m.blocked || one.blocked;
+        m.cv_mm_per_ms += 0.5 * one.cv_mm_per_ms;
+      }
+      return m;
+    };
+    const CableMeasurement ma = both_ways(a), mx = both_ways(b);
     const auto& cal = *setup.calibration;
     std::printf("%.3f,%ld,%.1f,%s,%ld,%.5f,%.5f,%.3f,%d,%.4f,%.4f\n", h, static_cast<long>(mesh.tet_count()), angle_deg,
                 mode.c_str(), cal.mesh_tets, cal.d0, cal.r, cal.wall_ms / 1000, cal.iterations, ma.blocked ? 0.0 : ma.cv_mm_per_ms,

@@ -4,8 +4,8 @@
 # 80 x 80 x 16 mm, along the image axes and rotated by 30 degrees about z), meshes each with
 # mesh-from-image --no-anatomy at three cell sizes (mean edge 4, 2.7 and 2 mm), and measures on
 # each the planar-front velocities along and across uniform fibres with d0 and r calibrated for
-# the default scene (0.6 / 0.3 mm/ms, Strang dt 0.5 ms) on Kuhn cables (the former calibration)
-# and on an unstructured slab (the default). Writes scripts/bench/results/cv.md (+ cv.csv).
+# the default scene (0.6 / 0.3 mm/ms, Strang dt 0.5 ms) on Kuhn cables (the default calibration)
+# and on an unstructured slab (calibration_mesh slab). Writes scripts/bench/results/cv.md (+ cv.csv).
 #   Usage: scripts/bench/bench_cv.sh [BUILD_DIR]      (default: build)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -39,9 +39,10 @@ out.write("Slabs 80 x 80 x 16 mm (label images of 1 mm voxels, along the image a
           "about z) meshed by `mesh-from-image --labels 1 --no-anatomy --cell-size C --decimate-faces 0` "
           "(C = 3, 2, 1.5 mm); uniform fibres along the slab's first axis. Default scene: 0.6 / 0.3 mm/ms "
           "along / across, Strang at dt 0.5 ms, APD 300 ms; d0 and r calibrated by `build_ep_setup` for the "
-          "mesh's mean edge on Kuhn cables (`calibration_mesh: cable`, the former calibration) or on an "
-          "unstructured slab (`slab`, the default). Velocities: planar fronts from the slab's faces, "
-          "1 / slope of activation time against position over the middle third (`measure_planar_front_cv`).\n\n")
+          "mesh's mean edge on Kuhn cables (`calibration_mesh: cable`, the default) or on an "
+          "unstructured slab (`slab`). Velocities: planar fronts from the slab's faces, "
+          "1 / slope of activation time against position over the middle third (`measure_planar_front_cv`), "
+          "the mean of the fronts from the two opposite faces.\n\n")
 out.write("| mean edge (mm) | tets | fibres | calibration | calibration tets | d0 (mm^2/unit) | r | calibration (s) "
           "| runs | CV along (mm/ms) | CV across (mm/ms) | along error | across error | across / along |\n")
 out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
