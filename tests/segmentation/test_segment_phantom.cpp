@@ -2,8 +2,11 @@
 // 25, 10 frames over one 1000 ms cycle) with a coarse model meshed from the phantom's ED label
 // image, against the phantom's EXACT truth (truth.json: LV volume of every frame, EF):
 //   - the pro-active model follows the LV volume frame by frame and recovers the EF;
-//   - it beats the passive model at end-systole (the seed's figure 14), and the model alone
-//     (no image force) contracts but does not give the image's volumes;
+//   - it beats the passive model at end-systole (the seed's figure 14), in volume and in the
+//     distance of its LV endocardium to the true one, and the model alone (no image force)
+//     contracts but does not follow the image's volumes;
+//   - on the same heart ejecting 40 %, the images correct the model's prior (its 60 %);
+//   - on a SPECT-like sequence the faint RV gets no force and the pro-active model still wins;
 //   - segment-sequence's series is a valid input of heart-report, whose EF and ES volume agree
 //     with the segmentation's own and with the truth.
 
@@ -43,6 +46,7 @@ nlohmann::json read_json(const fs::path& p) {
 struct PhantomCase {
   fs::path dir, model_path, sequence_path, truth_path, ed_labels_path;
   fs::path spect_path, spect_truth_path;  ///< SPECT-like: 4.5 mm voxels, psf 5 mm, faint RV wall
+  fs::path ef40_path, ef40_truth_path;    ///< the same heart ejecting 40 % (LV and RV), cine MRI
 };
 
 const PhantomCase& phantom_case() {
@@ -51,7 +55,7 @@ const PhantomCase& phantom_case() {
       return std::to_string(fs::last_write_time(test::tools_dir() / tool).time_since_epoch().count());
     };
     const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
-    const fs::path final_dir = root / ("segment-phantom-case-v2-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
+    const fs::path final_dir = root / ("segment-phantom-case-v3-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
     if (!fs::exists(final_dir / "done")) {
       const fs::path mine = root / ("segment-phantom-making-" + std::to_string(::getpid()));
       fs::remove_all(mine);
@@ -65,6 +69,12 @@ const PhantomCase& phantom_case() {
       const auto sp = test::run_tool("make-phantom", "--out '" + (mine / "spect").string() +
                                                          "' --modality spect --spacing 4.5 4.5 4.5 --frames 10 --no-surfaces -q");
       EXPECT_EQ(sp.status, 0) << sp.output;
+      std::ofstream(mine / "ef40.json") << R"({"lv_ef": 0.4, "rv_ef": 0.4})";
+      const auto e40 = test::run_tool("make-phantom", "--out '" + (mine / "ef40").string() + "' --params '" +
+                                                          (mine / "ef40.json").string() +
+                                                          "' --modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 "
+                                                          "--seed 7 --no-surfaces -q");
+      EXPECT_EQ(e40.status, 0) << e40.output;
       std::ofstream(mine / "done") << "ok\n";
       std::error_code ec;
       fs::rename(mine, final_dir, ec);  // fails if another process was first: use its case
@@ -78,6 +88,8 @@ const PhantomCase& phantom_case() {
     c.ed_labels_path = final_dir / "ed" / "labels.nii.gz";
     c.spect_path = final_dir / "spect" / "image.nii.gz";
     c.spect_truth_path = final_dir / "spect" / "truth.json";
+    c.ef40_path = final_dir / "ef40" / "image.nii.gz";
+    c.ef40_truth_path = final_dir / "ef40" / "truth.json";
     return c;
   }();
   return c;
@@ -205,6 +217,35 @@ TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
   // timing: its volume curve is far from the truth's at some frame.
   EXPECT_GT(ea.ef, 30.0);
   EXPECT_LT(ep.max_abs_ml, ea.max_abs_ml);
+}
+
+TEST(SegmentPhantom, ImagesCorrectTheModelsPriorOnAWeakerHeart) {
+  // The same anatomy ejecting 40 % instead of 60 %: the model's contraction (sigma0 60 kPa) alone
+  // still ejects ~60 %; with the image forces the pro-active model finds the 40 %: the images
+  // correct the prior, the prior is not the answer.
+  const PhantomCase& c = phantom_case();
+  const HeartModel model = read_heart_model(c.model_path);
+  const Sequence4 seq = read_sequence(c.ef40_path);
+  const nlohmann::json truth = read_json(c.ef40_truth_path);
+  SegmentationModelInput in;
+  in.mesh = &model.mesh;
+  in.surfaces = model.surfaces;
+  in.fibres = model.fibres;
+  in.source = c.model_path.string();
+  auto run = [&](SegmentationModel m) {
+    SegmentationParams p;
+    p.model = m;
+    return segment_sequence(in, seq.frames, seq.times_ms, p, c.ef40_path.string());
+  };
+  const SegmentationResult pro = run(SegmentationModel::proactive), alone = run(SegmentationModel::model_only);
+  const Errors ep = lv_errors(pro, truth), ea = lv_errors(alone, truth);
+  print("proactive", pro, ep, truth);
+  print("model-only", alone, ea, truth);
+  // Measured: proactive EF 39.1 % (error -0.7 points), ES error 2.4 mL; model alone EF 59.9 %.
+  EXPECT_LT(std::abs(ep.ef_points), 5.0);
+  EXPECT_LT(ep.es_abs_ml, 8.0);
+  EXPECT_GT(std::abs(ea.ef_points), 10.0);
+  EXPECT_LT(ep.es_abs_ml, ea.es_abs_ml);
 }
 
 TEST(SegmentPhantom, SpectFaintRightVentricleGetsNoForceAndProactiveStillWins) {
