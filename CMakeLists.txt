@@ -12,6 +12,14 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(PROHEART_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PROHEART_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PROHEART_FUZZ "Build the libFuzzer targets of the readers (fuzz/; clang only, implies the sanitizers)" OFF)
+if(PROHEART_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PROHEART_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  set(PROHEART_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # The Python module (python/): pybind11 for Debian's /usr/bin/python3 (the python3 first on PATH
 # may be another interpreter). ON when pybind11 is found; the libraries are then built as
@@ -54,6 +62,9 @@ if(PROHEART_PYTHON)
   add_subdirectory(python)
 endif()
 add_subdirectory(scripts/bench)
+if(PROHEART_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(PROHEART_BUILD_TESTS)
   enable_testing()

@@ -18,6 +18,8 @@ packages=(
   python3 python3-numpy python3-scipy python3-nibabel python3-h5py python3-vtk9
   python3-meshio python3-skimage python3-matplotlib tetgen elastix
   python3-dolfin  # FEniCS (legacy DOLFIN 2019): the peer of scripts/bench/bench_lame.py
+  # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()
