@@ -866,7 +866,8 @@ constexpr bool kSanitized = false;
 
 }  // namespace
 
-void check_in_child(const std::filesystem::path& file, const std::function<void()>& read) {
+void check_in_child(const std::filesystem::path& file, const std::function<void()>& read, const std::string& kind,
+                    const std::string& library) {
   if (g_in_check_child) return;
   const std::string name = file.string();
   const double seconds = check_seconds(file);
@@ -913,12 +914,12 @@ void check_in_child(const std::filesystem::path& file, const std::function<void(
   std::ostringstream secs;
   secs << seconds;
   if (timed_out || (WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU))
-    throw InputError(name, "", "damaged HDF5 file: libhdf5 did not finish reading it within " + secs.str() +
+    throw InputError(name, "", "damaged " + kind + ": " + library + " did not finish reading it within " + secs.str() +
                                    " s (a corrupted B-tree or heap can make it loop); nothing was read");
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
     const char* sname = sigabbrev_np(sig);
-    throw InputError(name, "", "damaged HDF5 file: libhdf5 crashed reading it (signal " + std::to_string(sig) +
+    throw InputError(name, "", "damaged " + kind + ": " + library + " crashed reading it (signal " + std::to_string(sig) +
                                    (sname ? std::string(", SIG") + sname : std::string()) +
                                    ", contained in a checking process); nothing was read");
   }
@@ -931,10 +932,10 @@ void check_in_child(const std::filesystem::path& file, const std::function<void(
     throw InputError(msg.substr(0, a), msg.substr(a + 1, b - a - 1), msg.substr(b + 1));
   }
   if (code == 3)
-    throw InputError(name, "", "damaged HDF5 file: reading it needed more memory than the limit of " +
+    throw InputError(name, "", "damaged " + kind + ": reading it needed more memory than the limit of " +
                                    std::to_string(2 * max_read_bytes()) + " bytes; nothing was read");
   if (code == 4) throw NumericalError(msg);
-  throw std::runtime_error(msg.empty() ? name + ": the HDF5 check failed (exit " + std::to_string(code) + ")" : msg);
+  throw std::runtime_error(msg.empty() ? name + ": the " + library + " check failed (exit " + std::to_string(code) + ")" : msg);
 }
 
 }  // namespace proheart::h5

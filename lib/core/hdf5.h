@@ -257,6 +257,9 @@ std::uint64_t max_read_bytes();
 ///     is deterministic, so the same calls on the same bytes do the same thing.
 /// The time limit is 60 s + 1 s per 5 MB of file (PROHEART_HDF5_CHECK_SECONDS overrides it).
 /// Inside the child (nested calls) and where fork fails, `read` is not run and this returns.
-void check_in_child(const std::filesystem::path& file, const std::function<void()>& read);
+/// `kind` and `library` name the format and the library in the messages: GDCM's DICOM parser
+/// (Debian builds it with its assertions on) is contained the same way (lib/image/dicom_io.cpp).
+void check_in_child(const std::filesystem::path& file, const std::function<void()>& read,
+                    const std::string& kind = "HDF5 file", const std::string& library = "libhdf5");
 
 }  // namespace proheart::h5

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/hdf5.h"
 #include "core/log.h"
 #include "image/image_io.h"
 
@@ -46,7 +47,8 @@ void rescale_into(const std::vector<char>& buf, double slope, double inter, std:
 
 }  // namespace
 
-Sequence4 read_dicom_series(const fs::path& folder) {
+// The read itself; read_dicom_series runs it in a checking child first.
+static Sequence4 read_dicom_series_in_process(const fs::path& folder) {
   const std::string where = folder.string();
   std::error_code ec;
   PROHEART_REQUIRE(fs::is_directory(folder, ec), where, "folder", "no such folder");
@@ -211,6 +213,14 @@ Sequence4 read_dicom_series(const fs::path& folder) {
   PROHEART_DEBUG(where << ": " << nx << " x " << ny << " x " << nz << " voxels, " << phases << " frames from "
                       << slices.size() << " DICOM images");
   return seq;
+}
+
+Sequence4 read_dicom_series(const fs::path& folder) {
+  // Debian's GDCM 3.0 keeps its assertions: a damaged file meta header aborts the process
+  // inside gdcm::Reader::Read (found by fuzz/fuzz_dicom). As with libhdf5, the same read first
+  // runs in a forked child, and a crash there is an InputError naming the folder.
+  h5::check_in_child(folder, [&] { (void)read_dicom_series_in_process(folder); }, "DICOM file", "GDCM");
+  return read_dicom_series_in_process(folder);
 }
 
 }  // namespace proheart

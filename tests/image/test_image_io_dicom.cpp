@@ -78,6 +78,22 @@ TEST(DicomSeriesBadInput, FoldersRefusedByName) {
   test::expect_input_error([&] { read_dicom_series(dir / "text"); }, dir / "text", "folder");
 }
 
+TEST(DicomSeriesBadInput, AFileThatAbortsGdcmIsAnInputError) {
+  // Found by fuzz/fuzz_dicom: this 544-byte file makes GDCM 3.0 fail an assertion in
+  // FileMetaInformation::ReadCompat and abort the process. The read runs in a checking child
+  // first, so the process survives and the error names the folder.
+  const auto dir = test::temp_dir() / "abort";
+  fs::create_directories(dir);
+  fs::copy_file(fs::path(PROHEART_SOURCE_DIR) / "tests/image/data/fuzz_gdcm_meta_assert.dcm", dir / "IM0001.dcm");
+  try {
+    (void)read_dicom_series(dir);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir.string()) << e.what();
+    EXPECT_NE(std::string(e.what()).find("GDCM crashed"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DicomSeriesBadInput, IncompleteOrUnevenSeries) {
   if (!fs::exists(kCase / "dicom")) GTEST_SKIP() << "no Sunnybrook data at " << kCase;
   const auto dir = test::temp_dir();
