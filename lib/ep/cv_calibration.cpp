@@ -285,27 +285,33 @@ CvCalibrationResult calibrate_conduction(const CvCalibrationParams& p) {
   // each velocity depends on both diffusivities (the along-fibre one leaks into the front across
   // the fibres, see the header), so the two 1D searches alternate (Gauss-Seidel) until a round
   // accepts both start values: the last values measured then meet both targets.
-  SlabParams sp;
-  sp.mean_edge_mm = p.h;
-  sp.seed = p.slab_seed;
-  sp.size_mm = p.slab_size_mm;
-  const Slab slab = unstructured_slab(sp);
-  R.mesh_tets = slab.mesh.tet_count();
-  R.mesh_mean_edge_mm = slab.mean_edge_mm;
-  PROHEART_DEBUG("cv calibration: slab " << slab.size_mm.transpose() << " mm, " << slab.mesh.tet_count()
-                                         << " tets, mean edge " << slab.mean_edge_mm << " mm (cell size "
-                                         << slab.cell_size_mm << " mm, " << slab.meshings << " meshings) in "
-                                         << watch.elapsed_ms() << " ms");
+  // Slab realisations differ by +-3 % across at 4 mm: p.slabs of them (sides 14 h, 15 h, ...: each
+  // its own Mesh_3 realisation), every velocity averaged over them.
+  std::vector<Slab> slabs;
+  for (int k = 0; k < std::max(1, p.slabs); ++k) {
+    SlabParams sp;
+    sp.mean_edge_mm = p.h;
+    sp.seed = p.slab_seed;
+    sp.size_mm = p.slab_size_mm.minCoeff() > 0 ? p.slab_size_mm : slab_size_for_mean_edge(p.h);
+    sp.size_mm.x() *= 1.0 + k / 14.0;
+    sp.size_mm.y() *= 1.0 + k / 14.0;
+    slabs.push_back(unstructured_slab(sp));
+    const Slab& slab = slabs.back();
+    R.mesh_tets += slab.mesh.tet_count();
+    R.mesh_mean_edge_mm += slab.mean_edge_mm / std::max(1, p.slabs);
+    PROHEART_DEBUG("cv calibration: slab " << slab.size_mm.transpose() << " mm, " << slab.mesh.tet_count()
+                                           << " tets, mean edge " << slab.mean_edge_mm << " mm (cell size "
+                                           << slab.cell_size_mm << " mm, " << slab.meshings << " meshings) at "
+                                           << watch.elapsed_ms() << " ms");
+  }
   MonodomainParams ep = p.ep;
   ep.conductivity.tet_scale.clear();
-  const Eigen::Index M = slab.mesh.tet_count();
-  // One velocity = the mean of the in-plane front directions (x, y) and, across, of the two
-  // transverse fibre directions (in the plane, through the thickness): one slab's realisation
-  // varies by +-3 % from one front to another (measured, see the header); the mean by about 1 %.
+  // One velocity = the mean over the slabs, the in-plane front directions (x, y) and, across, the
+  // two transverse fibre directions (in the plane, through the thickness): one slab's fronts
+  // differ by +-3 % from one to another (measured, see the header).
   auto measure = [&](double d0, double r, bool across) {
     ep.conductivity.d0 = d0;
     ep.conductivity.r = r;
-    ep.conductivity.fibres.resize(M, 3);
     struct Run {
       Vec3 fibre, front;
     };
@@ -313,20 +319,23 @@ CvCalibrationResult calibrate_conduction(const CvCalibrationParams& p) {
         across ? std::vector<Run>{{Vec3::UnitY(), Vec3::UnitX()}, {Vec3::UnitZ(), Vec3::UnitX()},
                                   {Vec3::UnitX(), Vec3::UnitY()}, {Vec3::UnitZ(), Vec3::UnitY()}}
                : std::vector<Run>{{Vec3::UnitX(), Vec3::UnitX()}, {Vec3::UnitY(), Vec3::UnitY()}};
+    const double n = static_cast<double>(runs.size() * slabs.size());
     CableMeasurement mean;
-    for (const Run& run : runs) {
-      for (Eigen::Index t = 0; t < M; ++t) ep.conductivity.fibres.row(t) = run.fibre.transpose();
-      PlanarFrontParams fp;
-      fp.axis = run.front;
-      const CableMeasurement m = measure_planar_front_cv(slab.mesh, ep, fp);
-      mean.front_ms += m.front_ms;
-      if (m.blocked) {
-        mean.blocked = true;
-        mean.cv_mm_per_ms = 0;
-        return mean;
+    for (const Slab& slab : slabs)
+      for (const Run& run : runs) {
+        ep.conductivity.fibres.resize(slab.mesh.tet_count(), 3);
+        for (Eigen::Index t = 0; t < slab.mesh.tet_count(); ++t) ep.conductivity.fibres.row(t) = run.fibre.transpose();
+        PlanarFrontParams fp;
+        fp.axis = run.front;
+        const CableMeasurement m = measure_planar_front_cv(slab.mesh, ep, fp);
+        mean.front_ms += m.front_ms;
+        if (m.blocked) {
+          mean.blocked = true;
+          mean.cv_mm_per_ms = 0;
+          return mean;
+        }
+        mean.cv_mm_per_ms += m.cv_mm_per_ms / n;
       }
-      mean.cv_mm_per_ms += m.cv_mm_per_ms / static_cast<double>(runs.size());
-    }
     return mean;
   };
   double d0 = R.d0_analytic;

@@ -149,6 +149,10 @@ struct CvCalibrationParams {
   CalibrationMesh mesh = CalibrationMesh::kuhn_cable;
   int slab_seed = 0;               ///< unstructured_slab: the mesher's seed
   Vec3 slab_size_mm = Vec3::Zero();  ///< unstructured_slab: box size (mm); 0: slab_size_for_mean_edge(h)
+  /// unstructured_slab: slabs averaged over (the k-th's sides scaled by 1 + k/14: another Mesh_3
+  /// realisation of the same mean edge). 2 moves the test slabs' velocities by at most 0.5 % at
+  /// twice the time: the spread left is the model's own.
+  int slabs = 1;
   double rel_tol = 0.005;          ///< stop when |cv - target| <= rel_tol * target
   int max_iterations = 16;     ///< front runs per direction (per round on the slab)
 };
@@ -160,8 +164,8 @@ struct CvCalibrationResult {
   double d0_analytic = 0;    ///< d0 of the continuous bistable front for the target
   int iterations = 0;        ///< front runs (both directions, all rounds)
   CalibrationMesh mesh = CalibrationMesh::kuhn_cable;
-  long mesh_tets = 0;        ///< tets of the slab or cable
-  double mesh_mean_edge_mm = 0;  ///< their mean edge (mm)
+  long mesh_tets = 0;        ///< tets of the slabs or the cable
+  double mesh_mean_edge_mm = 0;  ///< their mean edge (mm; the mean over the slabs)
   double wall_ms = 0;        ///< time of the whole calibration (meshing included)
 };
 

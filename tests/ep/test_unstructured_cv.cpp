@@ -127,8 +127,9 @@ struct SlabCase {
 
 // The default scene on unstructured slabs of mean edge 2-4 mm, fibres along the slab's first
 // axis a = (cos, sin, 0): the front from the face normal to a runs along the fibres, the front
-// from the face normal to b = (-sin, cos, 0) across them (each the mean of the fronts from the
-// two opposite faces). Both meet the request within 3 % and
+// from the face normal to b = (-sin, cos, 0) across them; then the same with the fibres along b
+// (each velocity the mean of the fronts from the two opposite faces and of the two fibre
+// directions: one slab's fronts differ by +-3 % at 4 mm). Both meet the request within 3 % and
 // their ratio is within 0.03 of 0.5. On the coarsest slab the default calibration (Kuhn cables)
 // is also run: it is too fast across (the reason for the slab; see ep/cv_calibration.h).
 TEST(UnstructuredCv, CalibratedVelocitiesHoldOnMeshFromImageSlabs) {
@@ -153,7 +154,13 @@ TEST(UnstructuredCv, CalibratedVelocitiesHoldOnMeshFromImageSlabs) {
     const Points fibres = uniform_fibres(mesh, a);
     const EpSetup setup = default_setup(mesh, fibres, {{"calibration_mesh", "slab"}});
     ASSERT_TRUE(setup.calibration.has_value());
-    const double va = front_speed(mesh, setup.monodomain, a), vx = front_speed(mesh, setup.monodomain, b);
+    // The slab's velocities: fibres along a (fronts along a and b), then along b (fronts along b
+    // and a), averaged; the calibration depends only on the mean edge, not on the fibres.
+    MonodomainParams mp = setup.monodomain;
+    double va = front_speed(mesh, mp, a), vx = front_speed(mesh, mp, b);
+    mp.conductivity.fibres = uniform_fibres(mesh, b);
+    va = 0.5 * (va + front_speed(mesh, mp, b));
+    vx = 0.5 * (vx + front_speed(mesh, mp, a));
     std::printf("  %s: %ld tets, mean edge %.2f mm; slab calibration d0 %.3f r %.3f (%.2f s): %.4f / %.4f mm/ms "
                 "(%+.1f %% / %+.1f %%), ratio %.3f\n",
                 c.what, static_cast<long>(mesh.tet_count()), h, setup.calibration->d0, setup.calibration->r,
