@@ -183,6 +183,23 @@ TEST(UnstructuredCv, CalibratedVelocitiesHoldOnMeshFromImageSlabs) {
 }
 
 
+// The scene key: cable by default, slab on request; an unknown mesh, or one with an explicit d0
+// (nothing is calibrated then), is an InputError naming calibration_mesh and the scene.
+TEST(UnstructuredCv, CalibrationMeshSceneKey) {
+  using nlohmann::json;
+  EXPECT_EQ(parse_ep_scene(json::object(), "s.json").calibration_mesh, CalibrationMesh::kuhn_cable);
+  EXPECT_EQ(parse_ep_scene(json{{"calibration_mesh", "slab"}}, "s.json").calibration_mesh,
+            CalibrationMesh::unstructured_slab);
+  EXPECT_EQ(parse_ep_scene(json{{"calibration_mesh", "cable"}}, "s.json").calibration_mesh,
+            CalibrationMesh::kuhn_cable);
+  for (const json& bad : {json{{"calibration_mesh", "tets"}}, json{{"calibration_mesh", 3}},
+                          json{{"calibration_mesh", "slab"}, {"d0", 1.2}}}) {
+    const InputError e = test::input_error([&] { parse_ep_scene(bad, "s.json"); }, bad.dump());
+    EXPECT_EQ(e.file(), "s.json") << e.what();
+    EXPECT_EQ(e.field(), "calibration_mesh") << e.what();
+  }
+}
+
 // A structured 20 x 6 x 4 mm box (2 mm cells) with fibres along x, written by h5py in the
 // heart-model layout, surfaces none: a model simulate-heart runs with default_sites false.
 fs::path write_box_model(const fs::path& dir) {
