@@ -270,11 +270,16 @@ BoundaryHit search_along_normal(const PreparedFrame& frame, const Vec3& p, const
   }
   const double mid = 0.5 * (c.inside_intensity + c.outside_intensity);
   const double side = c.outside_intensity >= c.inside_intensity ? 1.0 : -1.0;  // outside above mid?
+  // The region test: each probe within its region's range, from the half-way level on the near
+  // side to one contrast beyond its region's intensity on the far side (so that the blood behind
+  // a thin wall does not pass for the wall).
+  const double contrast = std::abs(c.outside_intensity - c.inside_intensity);
   auto region_ok = [&](double s) {
     float in, out;
     if (!sample_intensity(frame, p + (s - c.probe_mm) * n, in) || !sample_intensity(frame, p + (s + c.probe_mm) * n, out))
       return false;
-    return side * (in - mid) < 0 && side * (out - mid) > 0;
+    return side * (in - mid) < 0 && std::abs(in - c.inside_intensity) < contrast && side * (out - mid) > 0 &&
+           std::abs(out - c.outside_intensity) < contrast;
   };
   BoundaryHit best;
   for (int k = 1; k + 1 < count; ++k) {
@@ -307,7 +312,8 @@ BoundaryHit search_along_normal(const PreparedFrame& frame, const Vec3& p, const
   // side to the outside's: the boundary of a wall thinner than the blur (a 4 mm RV free wall
   // under 8 mm slices), whose edge merges with the endocardium's into one gradient peak. Only a
   // fallback: the region medians carry the blur, so the crossing is biased by a fraction of it.
-  for (int k = 0; !best.found && k + 1 < count; ++k) {
+  if (best.found) return best;
+  for (int k = 0; k + 1 < count; ++k) {
     const auto u = static_cast<std::size_t>(k);
     const double a = I[u], b = I[u + 1];
     if (!(side * (a - mid) < 0 && side * (b - mid) >= 0)) continue;  // NaN fails
@@ -315,21 +321,8 @@ BoundaryHit search_along_normal(const PreparedFrame& frame, const Vec3& p, const
                         (D[u + 1] > c.gradient_threshold && direction_ok[u + 1]);
     if (!strong) continue;
     const double s = (k - half + (mid - a) / (b - a)) * c.step_mm;
-    if (std::abs(s) > range_mm) continue;
-    if (!region_ok(s)) continue;
-    // The nearest crossing: scan outward from s = 0 is not needed, keep the smallest |s|.
-    BoundaryHit h{true, s, std::max(D[u], D[u + 1])};
-    for (int k2 = k + 1; k2 + 1 < count; ++k2) {
-      const auto u2 = static_cast<std::size_t>(k2);
-      const double a2 = I[u2], b2 = I[u2 + 1];
-      if (!(side * (a2 - mid) < 0 && side * (b2 - mid) >= 0)) continue;
-      const double s2 = (k2 - half + (mid - a2) / (b2 - a2)) * c.step_mm;
-      if (std::abs(s2) >= std::abs(h.offset_mm)) break;
-      const bool strong2 = (D[u2] > c.gradient_threshold && direction_ok[u2]) ||
-                           (D[u2 + 1] > c.gradient_threshold && direction_ok[u2 + 1]);
-      if (strong2 && region_ok(s2)) h = BoundaryHit{true, s2, std::max(D[u2], D[u2 + 1])};
-    }
-    best = h;
+    if (std::abs(s) > range_mm || (best.found && std::abs(s) >= std::abs(best.offset_mm)) || !region_ok(s)) continue;
+    best = BoundaryHit{true, s, std::max(D[u], D[u + 1])};
   }
   return best;
 }

@@ -11,8 +11,10 @@
 // p + s n, s in [-R, R] mm, every step_mm, and keeps the candidates s where
 //   - D(s) = polarity * grad I . n is a local maximum and over the gradient threshold,
 //   - the gradient direction agrees: D(s) >= min_cosine |grad I|,
-//   - the region test holds: I(s - probe n) is on the myocardium's side of the midpoint between
-//     the myocardium's and the outside's intensities, I(s + probe n) on the outside's side.
+//   - the region test holds: I(s - probe n) lies in the wall's range, I(s + probe n) in the
+//     outside's: each between the level half-way between the two region intensities and one
+//     contrast |outside - wall| beyond its own region's intensity (so the blood behind a thin
+//     wall does not pass for the wall).
 // polarity is the expected sign of dI/dn: +1 where the outside is brighter than the muscle
 // (cine MRI endocardium: blood brighter), -1 where it is darker (epicardium: background). By
 // default it comes from the region intensities estimated on the first frame from the initial

@@ -84,6 +84,30 @@ TEST(NormalSearch, WrongPolarityEdgeAloneIsIgnored) {
   EXPECT_NEAR(h.offset_mm, 2.0, 0.25);
 }
 
+TEST(NormalSearch, ThinWallOuterBoundaryIsFoundNotTheInnerOne) {
+  // Blood (190) inside r = 20 mm, a 3 mm wall (60), background (15) beyond, blurred by 1.5 mm:
+  // along the outward normal both edges fall, and they merge into one gradient peak near the
+  // inner edge. The epicardium's search (polarity -1, the wall's blurred intensity measured 2 mm
+  // inside the outer surface, as ImageForceField measures it) must land on the outer edge.
+  auto blurred = [](double r, double R, double a, double b) {
+    return a + (b - a) * 0.5 * (1 + std::erf((r - R) / (std::sqrt(2.0) * 1.5)));
+  };
+  auto profile = [&](double r) { return r < 21.5 ? blurred(r, 20, 190, 60) : blurred(r, 23, 60, 15); };
+  const Vec3 centre(0, 0, 0), dir(1, 0, 0);
+  const PreparedFrame f = prepare_frame(radial_image(64, 1.0, centre, profile), 1.0, 0);
+  float wall = 0, out = 0;
+  ASSERT_TRUE(sample_intensity(f, centre + 21.0 * dir, wall));
+  ASSERT_TRUE(sample_intensity(f, centre + 26.0 * dir, out));
+  BoundaryCriteria c = criteria(-1, wall, out);
+  c.probe_mm = 2.0;
+  c.step_mm = 0.5;
+  for (double r0 : {22.0, 23.0, 24.5}) {
+    const BoundaryHit h = search_along_normal(f, centre + r0 * dir, dir, 6, c);
+    ASSERT_TRUE(h.found) << r0;
+    EXPECT_NEAR(r0 + h.offset_mm, 23.0, 1.0) << r0;
+  }
+}
+
 TEST(NormalSearch, ObliqueVoxelsGiveTheSameRadius) {
   const Vec3 centre(-10, 4, 2);
   const Mat3 rot = Eigen::AngleAxisd(0.6, Vec3(1, 2, 3).normalized()).toRotationMatrix();
