@@ -5,13 +5,16 @@
 # mesh-from-image --no-anatomy at three cell sizes (mean edge 4, 2.7 and 2 mm), and measures on
 # each the planar-front velocities along and across uniform fibres with d0 and r calibrated for
 # the default scene (0.6 / 0.3 mm/ms, Strang dt 0.5 ms) on Kuhn cables (the default calibration)
-# and on an unstructured slab (calibration_mesh slab). Writes scripts/bench/results/cv.md (+ cv.csv).
+# and on an unstructured slab (calibration_mesh slab). Then the sample heart meshed at three cell
+# sizes (3, 2, 1.5 mm; with the atlas, as scripts/run_sample.sh) and simulated with the default
+# scene under either calibration and with the eikonal: total activation time, calibration time.
+# Writes scripts/bench/results/cv.md (+ cv.csv, cv_heart.csv).
 #   Usage: scripts/bench/bench_cv.sh [BUILD_DIR]      (default: build)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 src="$(cd "$here/../.." && pwd)"
 build="${1:-$src/build}"
-cmake --build "$build" --target mesh-from-image bench_cv -j2 >/dev/null
+cmake --build "$build" --target mesh-from-image simulate-heart bench_cv -j2 >/dev/null
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 source "$here/sample_heart.sh"
@@ -29,7 +32,28 @@ for angle in 0 30; do
     "$build/bin/bench_cv" measure "$work/m$angle-$cell/heart.h5" "$angle" cable slab | tee -a "$csv"
   done
 done
-/usr/bin/python3 - "$csv" "$here/results/cv.md" "$machine" <<'PY'
+hcsv="$here/results/cv_heart.csv"
+echo "cell_mm,mean_edge_mm,tets,run,calibration_d0,calibration_r,calibration_s,total_activation_ms" >"$hcsv"
+echo '{"calibration_mesh": "cable", "duration_ms": 320, "outputs": {"save_interval_ms": 0}}' >"$work/cable.json"
+echo '{"calibration_mesh": "slab", "duration_ms": 320, "outputs": {"save_interval_ms": 0}}' >"$work/slab.json"
+echo '{"ep_model": "eikonal"}' >"$work/eikonal.json"
+for cell in 3 2 1.5; do
+  "$build/bin/mesh-from-image" "$src/sample_data/static/labels.nii.gz" --labels 1 \
+    --atlas "$src/sample_data/atlas/atlas_zones.nii.gz" --cell-size "$cell" --facet-size "$cell" \
+    --out "$work/h$cell" -q >/dev/null
+  for run in cable slab eikonal; do
+    "$build/bin/simulate-heart" "$work/h$cell/heart.h5" --scene "$work/$run.json" --out "$work/h$cell-$run" -q >/dev/null
+    /usr/bin/python3 - "$work/h$cell" "$work/h$cell-$run/summary.json" "$cell" "$run" >>"$hcsv" <<'PY'
+import json, sys
+q = json.load(open(sys.argv[1] + "/heart_quality.json"))["quality"]
+s = json.load(open(sys.argv[2]))
+c = s.get("calibration", {})
+print("%s,%.3f,%d,%s,%s,%s,%s,%.1f" % (sys.argv[3], q["mean_edge_mm"], q["tets"], sys.argv[4], c.get("d0", ""), c.get("r", ""),
+                                       "%.2f" % (c["wall_ms"] / 1000) if c else "", s["total_activation_time_ms"]))
+PY
+  done
+done
+/usr/bin/python3 - "$csv" "$here/results/cv.md" "$machine" "$hcsv" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 out = open(sys.argv[2], "w")
@@ -53,6 +77,18 @@ for r in rows:
         float(r["mean_edge_mm"]), r["tets"], fib, r["calibration"], r["calibration_tets"], float(r["d0"]),
         float(r["r"]), float(r["calibration_s"]), r["runs"], a, x, 100 * (a / 0.6 - 1), 100 * (x / 0.3 - 1),
         x / a if a > 0 else 0))
-out.write("\nThe same rows: `cv.csv`. Requested: within 3 % along and across, ratio within 0.03 of 0.5.\n")
+out.write("\nThe same rows: `cv.csv`. Requested: within 3 % along and across, ratio within 0.03 of 0.5.\n\n")
+out.write("## The sample heart\n\n`mesh-from-image sample_data/static/labels.nii.gz --labels 1 --atlas "
+          "sample_data/atlas/atlas_zones.nii.gz --cell-size C --facet-size C` (LDRB fibres), `simulate-heart` "
+          "with the default scene (4 Durrer-like sites) and `calibration_mesh` cable or slab, or the eikonal "
+          "(0.6 / 0.3 mm/ms): total activation time.\n\n")
+out.write("| cell size (mm) | mean edge (mm) | tets | run | d0 | r | calibration (s) | total activation (ms) |\n")
+out.write("|---|---|---|---|---|---|---|---|\n")
+for r in csv.DictReader(open(sys.argv[4])):
+    f = lambda k, fmt: (fmt % float(r[k])) if r[k] else "-"
+    out.write("| %s | %.2f | %s | %s | %s | %s | %s | %.1f |\n" % (r["cell_mm"], float(r["mean_edge_mm"]), r["tets"], r["run"],
+              f("calibration_d0", "%.3f"), f("calibration_r", "%.3f"), r["calibration_s"] or "-",
+              float(r["total_activation_ms"])))
+out.write("\nThe same rows: `cv_heart.csv`.\n")
 PY
 cat "$here/results/cv.md"
