@@ -15,9 +15,12 @@
 // Sample runs:
 //   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
 //   make-phantom --out /tmp/ed --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces
-//   mesh-from-image /tmp/ed/labels.nii.gz --labels 1 --cell-size 6 --facet-size 5 --out /tmp/m
+//   mesh-from-image /tmp/ed/labels.nii.gz --labels 1 --cell-size 7 --facet-size 6 --facet-distance 1
+//       --decimate-faces 3000 --out /tmp/m                                   (a coarse model, ~6k tets)
 //   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg
 //   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg-passive --model passive
+//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg2 --params regions.json
+//       with regions.json = {"stiffness_kPa_per_mm": 20, "regions": {"rv_endo": {"enabled": false}}}
 //   heart-report /tmp/m/heart.h5 /tmp/seg/series.h5 -o /tmp/seg/report --truth /tmp/cine/truth.json
 //
 // Exit status: 0 done, 2 bad input (named file and field), 3 numerical failure.
