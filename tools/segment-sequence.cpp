@@ -4,7 +4,8 @@
 // model, by its own electromechanical contraction (lib/segmentation/segment.h).
 //
 //   1. read the model (.h5) and the sequence (4D NIfTI: frame times from pixdim[4]; or .h5)
-//   2. read the parameters (--params JSON: image forces per region, dt, sigma0, ...)
+//   2. read the parameters (--params JSON: image forces per region, dt, sigma0, ...); frame
+//      times from the sequence or --frame-interval-ms
 //   3. segment: passive | proactive | model-only, a progress line on stderr
 //   4. write OUT/series.h5 + series.xdmf (displacement at every frame time: heart-report's input),
 //      OUT/volumes.csv (time, LV/RV volume mL, mean active stress, force confidence, wall time),
@@ -27,6 +28,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +93,9 @@ int main(int argc, char** argv) {
   app.add_option("--model", model_name, "passive | proactive | model-only")->capture_default_str();
   app.add_option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");
   app.add_flag("--no-surfaces", no_surfaces, "Do not write the per-frame surfaces (VTP)");
+  double frame_interval_ms = 0;
+  app.add_option("--frame-interval-ms", frame_interval_ms,
+                 "Frame k at k * this (ms), instead of the sequence's own times (a NIfTI without pixdim[4])");
 
   return tool_main(app, argc, argv, [&] {
     // 1-2. Inputs, parameters and outputs checked before any work.
@@ -108,7 +113,12 @@ int main(int argc, char** argv) {
       require_not_an_input(f, {model_path, seq_path, params_path});
     check_output_folder(dir);
     const HeartModel model = read_heart_model(model_path);
-    const Sequence4 seq = read_sequence(seq_path);
+    Sequence4 seq = read_sequence(seq_path);
+    if (frame_interval_ms != 0) {
+      PROHEART_REQUIRE(std::isfinite(frame_interval_ms) && frame_interval_ms > 0, "", "--frame-interval-ms",
+                       "must be > 0 ms, got " << frame_interval_ms);
+      for (std::size_t k = 0; k < seq.times_ms.size(); ++k) seq.times_ms[k] = static_cast<double>(k) * frame_interval_ms;
+    }
     PROHEART_INFO("read " << model_path << ": " << model.mesh.point_count() << " nodes, " << model.mesh.tet_count()
                           << " tets; " << seq_path << ": " << seq.size() << " frames");
 
@@ -129,6 +139,7 @@ int main(int argc, char** argv) {
     summary["sequence_file"] = seq_path;
     summary["params_file"] = params_path;
     summary["params"] = params_json;
+    summary["frame_times_source"] = frame_interval_ms > 0 ? "--frame-interval-ms" : "the sequence (pixdim[4] or .h5 times)";
     for (const auto& f : R.frames)
       summary["frames_record"].push_back({{"time_ms", f.time_ms},
                                           {"lv_volume_ml", f.lv_volume_ml},

@@ -348,6 +348,10 @@ TEST(SegmentSequenceTool, BadInputsAreClearErrors) {
   EXPECT_NE(r.output.find("image.nii.gz"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("inside the image"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "z" / "series.h5"));
+  // A bad frame interval.
+  r = test::run_tool("segment-sequence", model + " '" + c.sequence_path.string() + "' -o " + q + "/w --frame-interval-ms -5");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--frame-interval-ms"), std::string::npos) << r.output;
   // A missing model file.
   r = test::run_tool("segment-sequence", q + "/none.h5 '" + c.sequence_path.string() + "' -o " + q + "/y");
   EXPECT_EQ(r.status, 2) << r.output;
