@@ -32,7 +32,7 @@
 // +-3 % from one realisation (or front direction) to another, so each velocity is the mean of the
 // two in-plane front directions and, across, of the in-plane and through-thickness fibres (2 and
 // 4 fronts); each velocity depends on both d0 and r on such tets, so the two searches alternate
-// until both hold (10-20 runs, 1-2 s). Measured on mesh-from-image slabs of mean edge 2-4 mm,
+// until both hold (7-19 measurements of 2 or 4 fronts, 1-2 s). Measured on mesh-from-image slabs of mean edge 2-4 mm,
 // fibres along x and at 30 and 60 degrees: along within 1.2 %, across within 3 % on 15 of 16
 // slabs and +3.7 % on one (a 4 mm slab is itself +-3 % from the next), ratio within 0.02
 // (scripts/bench/results/cv.md, tests/ep/test_unstructured_cv.cpp). A slab twice as large
@@ -42,10 +42,11 @@
 // Why the cables stay the default: on the sample heart (LDRB fibres, Durrer sites) the slab makes
 // the beat slower, not the cables faster. Total activation time with the default scene, mean edge
 // 3.9 / 2.6 / 2.0 mm: slab 227.6 / 220.6 / 212.8 ms, cables 192.8 / 193.1 / 194.2 ms, eikonal
-// 188.3 / 173.5 / 171.4 ms; the two calibrations converge on ~196 ms from either side. The planar
-// front across the fibres is not what sets a heart's activation: curved fronts from small sites
-// and walls 2-3 tets thick slow the coarse front (more with the slab's lower r), which the cables'
-// too fast planar front happens to offset. Until a resolved reference settles the heart, the
+// 188.3 / 173.5 / 171.4 ms; the two calibrations converge on ~196 ms from either side
+// (scripts/bench/results/cv.md). So on a heart the planar front across the fibres is not all
+// that counts: curved fronts from small sites and walls 2-3 tets thick slow the coarse front
+// (more with the slab's lower r), which the cables' too fast planar front happens to offset (our
+// reading of these numbers, not yet a measurement against a resolved reference). Until a resolved reference settles the heart, the
 // slab is the choice for planar-front work and for meshes where the fronts are near planar.
 //
 // Why the transverse target needs its own search: the transverse front sees D = d0 r, and on a
