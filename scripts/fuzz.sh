@@ -35,12 +35,16 @@ for t in "${targets[@]}"; do build_targets+=("fuzz_$t"); done
 [ $corpus = 1 ] && build_targets+=(fuzz_make_corpus)
 cmake --build "$build" -j"${PROHEART_JOBS:-2}" --target "${build_targets[@]}"
 if [ $corpus = 1 ]; then
-  "$build/bin/fuzz_make_corpus" fuzz/corpus
+  ASAN_OPTIONS=detect_leaks=0 "$build/bin/fuzz_make_corpus" fuzz/corpus
+  rm -f fuzz/corpus/*/*.xdmf  # the writers put the XDMF beside each .h5; the targets read the .h5
   /usr/bin/python3 fuzz/make_dicom_seed.py fuzz/corpus/dicom/mr_4x4.dcm
 fi
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:symbolize=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# The HDF5 and DICOM reads run first in a checking child (lib/core/hdf5.h); a file that makes
+# libhdf5 loop is cut at this limit (60 s by default) and is an InputError, not a finding.
+export PROHEART_HDF5_CHECK_SECONDS=2
 status=0
 printf '%-12s %10s %8s %8s  %s\n' target executions corpus findings "first finding"
 for t in "${targets[@]}"; do

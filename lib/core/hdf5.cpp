@@ -827,6 +827,10 @@ constexpr bool kSanitized = false;
   }
   rlimit core{0, 0};
   setrlimit(RLIMIT_CORE, &core);
+  // A crash must end the child by its signal, which the parent turns into an InputError: put
+  // back the default actions that a sanitizer or libFuzzer replaced with its own report and
+  // exit code (under fuzz/, an abort inside GDCM otherwise came back as exit 77).
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGXCPU}) ::signal(sig, SIG_DFL);
   const rlim_t cpu = static_cast<rlim_t>(std::ceil(seconds));
   rlimit cpu_lim{cpu, cpu + 5};
   setrlimit(RLIMIT_CPU, &cpu_lim);

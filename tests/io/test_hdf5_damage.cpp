@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -159,6 +160,28 @@ TEST(Hdf5Damage, FilesThatSegfaultedLibhdf5AreInputErrors) {
   // The undamaged halves read.
   EXPECT_EQ(read_heart_model(model).mesh.tets.rows(), 48);
   EXPECT_EQ(read_time_series(series).times_ms.size(), 3u);
+}
+
+TEST(Hdf5Damage, FuzzedFilesThatMakeLibhdf5LoopAreInputErrors) {
+  // Found by fuzz/fuzz_heart_model and fuzz/fuzz_time_series: libhdf5 does not finish reading
+  // these (a corrupted structure it walks without end). The checking child is stopped at its
+  // time limit (2 s here through PROHEART_HDF5_CHECK_SECONDS, 60 s by default).
+  const fs::path data = test::source_dir() / "tests/io/data";
+  ::setenv("PROHEART_HDF5_CHECK_SECONDS", "2", 1);
+  for (const fs::path& f : {data / "fuzz_loop_model.h5", data / "fuzz_loop_series.h5"}) {
+    try {
+      if (f.filename() == "fuzz_loop_model.h5")
+        (void)read_heart_model(f);
+      else
+        (void)read_time_series(f);
+      ADD_FAILURE() << f << " read without error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), f.string()) << e.what();
+      EXPECT_NE(std::string(e.what()).find("damaged HDF5 file"), std::string::npos) << e.what();
+      std::printf("%s\n", e.what());
+    }
+  }
+  ::unsetenv("PROHEART_HDF5_CHECK_SECONDS");
 }
 
 // The same through the library, in process: every damaged model is an InputError or a model.
