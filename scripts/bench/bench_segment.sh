@@ -20,7 +20,8 @@ mesh_args="--cell-size 7 --facet-size 6 --facet-distance 1 --decimate-faces 3000
 echo '{"long_axis": [0.35, 0.25, 0.9], "rv_direction": [0.9, -0.3, 0.2], "center_mm": [10, -20, 5]}' >"$work/oblique.json"
 echo '{"lv_ef": 0.4, "rv_ef": 0.4}' >"$work/ef40.json"
 
-# name | make-phantom options of the sequence | phantom parameters (or none)
+# name | make-phantom options of the sequence | phantom parameters (or none) | mesh-from-image
+# options (or the coarse default above)
 cases=(
   "cine-mri-8mm|--modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 3|"
   "cine-mri-8mm-20f|--modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3|"
@@ -30,11 +31,12 @@ cases=(
   "spect-4.5mm|--modality spect --spacing 4.5 4.5 4.5 --frames 10|"
   "oblique-mri|--modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 6|$work/oblique.json"
   "cine-mri-8mm-ef40|--modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 7|$work/ef40.json"
+  "cine-mri-8mm-fine-mesh|--modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 3||--cell-size 3"
 )
 csv="$work/segment.csv"
 echo "sequence,model,frames,tets,wall_s,ef_true,ef,ef_error,esv_error_ml,max_volume_error_ml,peak_twist_error_deg,status" >"$csv"
 for c in "${cases[@]}"; do
-  IFS='|' read -r name opts params <<<"$c"
+  IFS='|' read -r name opts params case_mesh <<<"$c"
   d="$work/$name"
   pp=()
   [ -n "$params" ] && pp=(--params "$params")
@@ -42,7 +44,7 @@ for c in "${cases[@]}"; do
   "$bin/make-phantom" --out "$d/seq" $opts "${pp[@]}" --no-surfaces -q >/dev/null
   "$bin/make-phantom" --out "$d/ed" --modality labels --static --spacing 2 2 2 "${pp[@]}" --no-surfaces -q >/dev/null
   # shellcheck disable=SC2086
-  "$bin/mesh-from-image" "$d/ed/labels.nii.gz" --labels 1 $mesh_args --out "$d/m" -q >/dev/null
+  "$bin/mesh-from-image" "$d/ed/labels.nii.gz" --labels 1 ${case_mesh:-$mesh_args} --out "$d/m" -q >/dev/null
   for model in passive proactive model-only; do
     out="$d/$model"
     if "$bin/segment-sequence" "$d/m/heart.h5" "$d/seq/image.nii.gz" -o "$out" --model "$model" --no-surfaces -q \
@@ -86,7 +88,8 @@ with open(sys.argv[2], "w") as f:
             "error, peak twist of the epicardium). The ED model's own LV volume is about 5 mL below the "
             "truth (meshing of the 2 mm labels); every volume error includes it. `oblique-mri`: the heart's "
             "long axis tilted (0.35, 0.25, 0.9) in the scanner frame; `cine-mri-8mm-ef40`: the same anatomy "
-            "ejecting 40 %% (LV and RV), below the model's own 60 %%. Times are wall times on a shared "
+            "ejecting 40 %% (LV and RV), below the model's own 60 %%; `cine-mri-8mm-fine-mesh`: the model meshed "
+            "with mesh-from-image's defaults (about 35k tets) instead of the coarse settings. Times are wall times on a shared "
             "machine (see the load above).\n\n" % sys.argv[4])
     f.write("| sequence | model | frames | tets | time (s) | EF true (%) | EF (%) | EF error (points) | "
             "ESV error (mL) | max volume error (mL) | peak twist error (deg) | status |\n")
