@@ -40,7 +40,9 @@ if [ $corpus = 1 ]; then
   /usr/bin/python3 fuzz/make_dicom_seed.py fuzz/corpus/dicom/mr_4x4.dcm
 fi
 
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:symbolize=1
+# allocator_may_return_null: a huge malloc inside libhdf5 (a forged size in its metadata cache)
+# returns NULL as it does without ASan, which libhdf5 handles, instead of ending the process.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:symbolize=1:allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # The HDF5 and DICOM reads run first in a checking child (lib/core/hdf5.h); a file that makes
 # libhdf5 loop is cut at this limit (60 s by default) and is an InputError, not a finding.
@@ -49,11 +51,13 @@ status=0
 printf '%-12s %10s %8s %8s  %s\n' target executions corpus findings "first finding"
 for t in "${targets[@]}"; do
   work="$build/work/$t" findings="$build/findings/$t"
-  rm -rf "$work"
+  rm -rf "$work" "$findings"
   mkdir -p "$work" "$findings"
   cp -r "fuzz/corpus/$t/." "$work/"
   log="$build/findings/$t.log"
-  "$build/bin/fuzz_$t" "$work" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 \
+  # -malloc_limit_mb high: libFuzzer's malloc hook also runs in the HDF5/DICOM checking child,
+  # where a forged size must reach malloc (NULL, an InputError) as in the tools, not end the run.
+  "$build/bin/fuzz_$t" "$work" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=1000000 \
     -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1 || true
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
   found=$(find "$findings" -type f | wc -l)

@@ -12,7 +12,7 @@ if [ "${1:-}" = "--sanitize" ]; then
   shift
   build=build-sanitize
   cmake_args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPROHEART_SANITIZE=ON -DPROHEART_PYTHON=OFF)  # no ASan runtime in python3
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:allocator_may_return_null=1  # a forged size makes libhdf5 malloc petabytes: NULL, as without ASan
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 fi
 
