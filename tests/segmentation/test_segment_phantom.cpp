@@ -158,6 +158,21 @@ SurfaceErrors lv_endo_distance_at_es(const SegmentationResult& R, const HeartMod
   return e;
 }
 
+/// Segments `seq` (read from `seq_path`) with the default parameters of model kind `m`, starting
+/// from `model` (read from `model_path`).
+SegmentationResult segment(const HeartModel& model, const fs::path& model_path, const Sequence4& seq,
+                           const fs::path& seq_path, SegmentationModel m) {
+  SegmentationModelInput in;
+  in.mesh = &model.mesh;
+  in.surfaces = model.surfaces;
+  in.fibres = model.fibres;
+  in.labels = model.labels;
+  in.source = model_path.string();
+  SegmentationParams p;
+  p.model = m;
+  return segment_sequence(in, seq.frames, seq.times_ms, p, seq_path.string());
+}
+
 void print(const char* name, const SegmentationResult& R, const Errors& e, const nlohmann::json& truth) {
   std::printf("%-10s EF %.1f %% (error %+.1f points), LV volume error max %.1f mL, at ES %.1f mL, %.2f s\n", name,
               e.ef, e.ef_points, e.max_abs_ml, e.es_abs_ml, R.wall_ms / 1000);
@@ -175,17 +190,7 @@ TEST(SegmentPhantom, ProactiveFollowsTheTruthAndBeatsPassiveAtEndSystole) {
   const nlohmann::json truth = read_json(c.truth_path);
   std::printf("model: %ld nodes, %ld tets; sequence %zu frames\n", static_cast<long>(model.mesh.point_count()),
               static_cast<long>(model.mesh.tet_count()), seq.size());
-  SegmentationModelInput in;
-  in.mesh = &model.mesh;
-  in.surfaces = model.surfaces;
-  in.fibres = model.fibres;
-  in.labels = model.labels;
-  in.source = c.model_path.string();
-  auto run = [&](SegmentationModel m) {
-    SegmentationParams p;
-    p.model = m;
-    return segment_sequence(in, seq.frames, seq.times_ms, p, c.sequence_path.string());
-  };
+  auto run = [&](SegmentationModel m) { return segment(model, c.model_path, seq, c.sequence_path, m); };
   const SegmentationResult pro = run(SegmentationModel::proactive), pas = run(SegmentationModel::passive),
                            alone = run(SegmentationModel::model_only);
   const Errors ep = lv_errors(pro, truth), es = lv_errors(pas, truth), ea = lv_errors(alone, truth);
@@ -227,16 +232,7 @@ TEST(SegmentPhantom, ImagesCorrectTheModelsPriorOnAWeakerHeart) {
   const HeartModel model = read_heart_model(c.model_path);
   const Sequence4 seq = read_sequence(c.ef40_path);
   const nlohmann::json truth = read_json(c.ef40_truth_path);
-  SegmentationModelInput in;
-  in.mesh = &model.mesh;
-  in.surfaces = model.surfaces;
-  in.fibres = model.fibres;
-  in.source = c.model_path.string();
-  auto run = [&](SegmentationModel m) {
-    SegmentationParams p;
-    p.model = m;
-    return segment_sequence(in, seq.frames, seq.times_ms, p, c.ef40_path.string());
-  };
+  auto run = [&](SegmentationModel m) { return segment(model, c.model_path, seq, c.ef40_path, m); };
   const SegmentationResult pro = run(SegmentationModel::proactive), alone = run(SegmentationModel::model_only);
   const Errors ep = lv_errors(pro, truth), ea = lv_errors(alone, truth);
   print("proactive", pro, ep, truth);
@@ -256,16 +252,7 @@ TEST(SegmentPhantom, SpectFaintRightVentricleGetsNoForceAndProactiveStillWins) {
   const HeartModel model = read_heart_model(c.model_path);
   const Sequence4 seq = read_sequence(c.spect_path);
   const nlohmann::json truth = read_json(c.spect_truth_path);
-  SegmentationModelInput in;
-  in.mesh = &model.mesh;
-  in.surfaces = model.surfaces;
-  in.fibres = model.fibres;
-  in.source = c.model_path.string();
-  auto run = [&](SegmentationModel m) {
-    SegmentationParams p;
-    p.model = m;
-    return segment_sequence(in, seq.frames, seq.times_ms, p, c.spect_path.string());
-  };
+  auto run = [&](SegmentationModel m) { return segment(model, c.model_path, seq, c.spect_path, m); };
   const SegmentationResult pro = run(SegmentationModel::proactive), pas = run(SegmentationModel::passive);
   const Errors ep = lv_errors(pro, truth), es = lv_errors(pas, truth);
   print("proactive", pro, ep, truth);
