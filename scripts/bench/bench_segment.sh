@@ -141,8 +141,8 @@ with open(sys.argv[2], "w") as f:
             "true ES LV endocardium to the model's ES `lv_endo` surface.%s\n\n"
             % (sys.argv[4], "" if subset == "all" else " Cases run: %s (a subset, `--cases`)." % subset.strip(",")))
     f.write("| sequence | model | frames | tets | time (s) | EF true (%) | EF (%) | EF error (points) | "
-            "ESV error (mL) | max volume error (mL) | peak twist error (deg) | status |\n")
-    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "ESV error (mL) | max volume error (mL) | peak twist error (deg) | ES surface error (mm) | status |\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
         f.write("| " + " | ".join(r[k] for k in ["sequence", "model", "frames", "tets", "wall_s", "ef_true", "ef",
                                                   "ef_error", "esv_error_ml", "max_volume_error_ml",
