@@ -25,8 +25,9 @@ foreach(m IN LISTS PROHEART_MODULES)
       target_link_libraries(test_${m} PRIVATE proheart_tetmesh_cgal proheart_surface_cgal)
       target_include_directories(test_${m} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tetmesh)
     endif()
-    if(m STREQUAL "anatomy")
-      # The atlas and AHA tests measure against the phantom's analytic truth (lib/phantom).
+    if(m STREQUAL "anatomy" OR m STREQUAL "ep")
+      # The atlas and AHA tests measure against the phantom's analytic truth, the conduction
+      # velocity tests on its box (lib/phantom).
       target_link_libraries(test_${m} PRIVATE proheart_phantom)
     endif()
     if(m STREQUAL "segmentation")

@@ -28,6 +28,7 @@
 #include "ep/scene.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
+#include "phantom/box_phantom.h"
 #include "tetmesh/quality.h"
 
 using namespace proheart;
@@ -37,21 +38,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 int slab_image(const std::string& out, double lx, double ly, double lz, double angle_deg) {
-  const double c = std::cos(angle_deg * kPi / 180), s = std::sin(angle_deg * kPi / 180);
-  const double ex = 0.5 * (std::abs(c) * lx + std::abs(s) * ly), ey = 0.5 * (std::abs(s) * lx + std::abs(c) * ly);
-  const int margin = 3;
-  const Vec3i dims(static_cast<int>(std::ceil(2 * ex)) + 2 * margin, static_cast<int>(std::ceil(2 * ey)) + 2 * margin,
-                   static_cast<int>(std::ceil(lz)) + 2 * margin);
-  Labels3 L(dims, Vec3(1, 1, 1), 0);
-  const Vec3 centre = 0.5 * Vec3(dims.x() - 1, dims.y() - 1, dims.z() - 1);
-  for (int k = 0; k < dims.z(); ++k)
-    for (int j = 0; j < dims.y(); ++j)
-      for (int i = 0; i < dims.x(); ++i) {
-        const Vec3 d = Vec3(i, j, k) - centre;
-        const double u = c * d.x() + s * d.y(), v = -s * d.x() + c * d.y();
-        if (std::abs(u) <= 0.5 * lx && std::abs(v) <= 0.5 * ly && std::abs(d.z()) <= 0.5 * lz) L(i, j, k) = 1;
-      }
-  write_image(L, out);
+  write_image(box_labels(Vec3(lx, ly, lz), angle_deg), out);
   return 0;
 }
 

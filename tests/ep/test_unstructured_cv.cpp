@@ -18,6 +18,7 @@
 #include "ep/cv_calibration.h"
 #include "ep/scene.h"
 #include "image/image_io.h"
+#include "phantom/box_phantom.h"
 #include "tetmesh/quality.h"
 #include "tetmesh/structured.h"
 #include "tetmesh/vtu_io.h"
@@ -33,21 +34,7 @@ std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 // Label image (1 mm voxels, label 1) of the box lx x ly x lz mm rotated by angle_deg about z.
 void write_slab_image(const fs::path& path, double lx, double ly, double lz, double angle_deg) {
-  const double c = std::cos(angle_deg * kPi / 180), s = std::sin(angle_deg * kPi / 180);
-  const int margin = 3;
-  const Vec3i dims(static_cast<int>(std::ceil(std::abs(c) * lx + std::abs(s) * ly)) + 2 * margin,
-                   static_cast<int>(std::ceil(std::abs(s) * lx + std::abs(c) * ly)) + 2 * margin,
-                   static_cast<int>(std::ceil(lz)) + 2 * margin);
-  Labels3 L(dims, Vec3(1, 1, 1), 0);
-  const Vec3 centre = 0.5 * Vec3(dims.x() - 1, dims.y() - 1, dims.z() - 1);
-  for (int k = 0; k < dims.z(); ++k)
-    for (int j = 0; j < dims.y(); ++j)
-      for (int i = 0; i < dims.x(); ++i) {
-        const Vec3 d = Vec3(i, j, k) - centre;
-        const double u = c * d.x() + s * d.y(), v = -s * d.x() + c * d.y();
-        if (std::abs(u) <= 0.5 * lx && std::abs(v) <= 0.5 * ly && std::abs(d.z()) <= 0.5 * lz) L(i, j, k) = 1;
-      }
-  write_image(L, path);
+  write_image(box_labels(Vec3(lx, ly, lz), angle_deg), path);
 }
 
 // The slab as a user meshes it: mesh-from-image IMAGE --labels 1 --no-anatomy `args`, read back
