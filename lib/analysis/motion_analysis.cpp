@@ -352,6 +352,84 @@ MotionAnalysis analyse_motion(const HeartMotion& m, const MotionAnalysisParams& 
   return a;
 }
 
+Peak directed_peak(const std::vector<double>& v, const std::vector<double>& t, int ed, int direction,
+                   double offset) {
+  PROHEART_ASSERT(direction == 1 || direction == -1, "directed_peak: direction must be +1 or -1");
+  PROHEART_ASSERT(v.size() == t.size() && ed >= 0 && static_cast<std::size_t>(ed) < t.size(),
+                  "directed_peak: sizes");
+  Peak p;
+  p.value = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) continue;
+    const double x = v[i] - offset;
+    if (p.frame < 0 || direction * x > direction * p.value) {
+      p.value = x;
+      p.frame = static_cast<int>(i);
+    }
+  }
+  if (p.frame >= 0) {
+    p.time_ms = t[static_cast<std::size_t>(p.frame)];
+    p.time_to_peak_ms = p.time_ms - t[static_cast<std::size_t>(ed)];
+  }
+  return p;
+}
+
+bool AhaSegmentPeaks::any() const {
+  auto finite = [](const PerSegment& a) { return std::any_of(a.begin(), a.end(), [](double x) { return std::isfinite(x); }); };
+  return finite(strain[0]) || finite(strain[1]) || finite(strain[2]) || finite(thickening_percent);
+}
+
+AhaSegmentPeaks aha_segment_peaks(const MotionAnalysis& a) {
+  AhaSegmentPeaks s;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (auto* x : {&s.thickness_ed_mm, &s.thickening_percent, &s.thickening_time_ms}) x->fill(nan);
+  for (int c = 0; c < 3; ++c) {
+    s.strain[static_cast<std::size_t>(c)].fill(nan);
+    s.strain_time_ms[static_cast<std::size_t>(c)].fill(nan);
+  }
+  const double t0 = a.times_ms.front();
+  // The segment of a group named "1".."17"; 0 for "global" or a level.
+  auto segment = [](const std::string& g) {
+    if (g.empty() || g.size() > 2 || !std::all_of(g.begin(), g.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+      return 0;
+    const int n = std::stoi(g);
+    return n >= 1 && n <= AhaSegmentPeaks::kSegments ? n : 0;
+  };
+  static constexpr int kDirection[3] = {+1, -1, -1};  // radial thickens, circumferential and longitudinal shorten
+  for (int c = 0; c < 3; ++c)
+    for (const GroupCurve& g : a.strain[static_cast<std::size_t>(c)]) {
+      const int n = segment(g.group);
+      if (n == 0 || g.count == 0) continue;
+      const Peak p = directed_peak(g.values, a.times_ms, a.ed_frame, kDirection[c]);
+      if (p.frame < 0) continue;
+      s.strain[static_cast<std::size_t>(c)][static_cast<std::size_t>(n - 1)] = p.value;
+      s.strain_time_ms[static_cast<std::size_t>(c)][static_cast<std::size_t>(n - 1)] = p.time_ms - t0;
+    }
+  if (a.thickness_by_aha)
+    for (const GroupCurve& g : a.thickness_mm) {
+      const int n = segment(g.group);
+      if (n == 0 || g.count == 0) continue;
+      const double h0 = g.values[static_cast<std::size_t>(a.ed_frame)];
+      const Peak p = directed_peak(g.values, a.times_ms, a.ed_frame, +1);
+      if (p.frame < 0 || !std::isfinite(h0) || h0 <= 0) continue;
+      const auto i = static_cast<std::size_t>(n - 1);
+      s.thickness_ed_mm[i] = h0;
+      s.thickening_percent[i] = 100.0 * (p.value - h0) / h0;
+      s.thickening_time_ms[i] = p.time_ms - t0;
+    }
+  return s;
+}
+
+const std::string& aha_segment_name(int s) {
+  static const std::array<std::string, 17> names = {
+      "basal anterior",    "basal anteroseptal", "basal inferoseptal", "basal inferior", "basal inferolateral",
+      "basal anterolateral", "mid anterior",     "mid anteroseptal",   "mid inferoseptal", "mid inferior",
+      "mid inferolateral", "mid anterolateral",  "apical anterior",    "apical septal",  "apical inferior",
+      "apical lateral",    "apex"};
+  PROHEART_ASSERT(s >= 1 && s <= 17, "aha_segment_name: segment " << s << " not in 1..17");
+  return names[static_cast<std::size_t>(s - 1)];
+}
+
 namespace {
 
 nlohmann::json peak_json(const Peak& p, const std::string& unit) {
@@ -453,6 +531,31 @@ nlohmann::json to_json(const MotionAnalysis& a) {
   for (int c = 0; c < 3; ++c)
     if (!a.strain[static_cast<std::size_t>(c)].empty())
       j["strain"][comp[c]] = groups_json(a.strain[static_cast<std::size_t>(c)], "1");
+  const AhaSegmentPeaks sp = aha_segment_peaks(a);
+  if (sp.any()) {
+    auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    nlohmann::json segs = nlohmann::json::object();
+    for (int n = 1; n <= AhaSegmentPeaks::kSegments; ++n) {
+      const auto i = static_cast<std::size_t>(n - 1);
+      nlohmann::json e = {{"name", aha_segment_name(n)}};
+      for (int c = 0; c < 3; ++c) {
+        e["peak_" + std::string(comp[c]) + "_strain_percent"] = num(100.0 * sp.strain[static_cast<std::size_t>(c)][i]);
+        e["time_to_peak_" + std::string(comp[c]) + "_strain_ms"] = num(sp.strain_time_ms[static_cast<std::size_t>(c)][i]);
+      }
+      e["ed_thickness_mm"] = num(sp.thickness_ed_mm[i]);
+      e["peak_thickening_percent"] = num(sp.thickening_percent[i]);
+      e["time_to_peak_thickening_ms"] = num(sp.thickening_time_ms[i]);
+      segs[std::to_string(n)] = e;
+    }
+    j["aha_segments"] = {
+        {"conventions",
+         {{"peak_strain", "extreme of the segment's mean strain curve in the physiological direction: maximum for "
+                          "radial, minimum for circumferential and longitudinal (percent = 100 x Green-Lagrange)"},
+          {"peak_thickening", "100 (max_t h - h_ED) / h_ED, h the segment's mean wall thickness (percent)"},
+          {"time_to_peak", "ms from the first frame of the series (t_peak - t_0), t_0 = " + std::to_string(a.times_ms.front()) + " ms"},
+          {"missing", "null: the model has no tets / outer-wall vertices of that segment, or the quantity was not computed"}}},
+        {"segments", segs}};
+  }
   j["notes"] = a.notes;
   return j;
 }

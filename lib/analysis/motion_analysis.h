@@ -124,6 +124,39 @@ struct MotionAnalysis {
 /// oriented endocardium), or the parameters are impossible.
 MotionAnalysis analyse_motion(const HeartMotion& motion, const MotionAnalysisParams& params = {});
 
+/// The extreme of a curve in one direction: `direction` +1 its maximum, -1 its minimum, of
+/// values - offset (non-finite values skipped); time_to_peak_ms from `ed_frame` as in Peak.
+/// frame -1 (value NaN) if no value is finite.
+Peak directed_peak(const std::vector<double>& values, const std::vector<double>& times_ms, int ed_frame,
+                   int direction, double offset = 0);
+
+/// What the AHA bull's-eye plots show, per segment s = 1..17 at index s - 1; NaN where the model
+/// has no tets (strain) or outer-wall vertices (thickness) of that segment, or the quantity was
+/// not computed (no AHA labels, --no-strain, --no-thickness).
+/// - Peak strain: the extreme of the segment's mean Green-Lagrange strain curve (relative to
+///   ED) in the physiological direction: the MAXIMUM for radial (wall thickening), the MINIMUM for
+///   circumferential and longitudinal (shortening). Dimensionless (x 100 for %). A segment that
+///   never moves that way gets its value closest to it (at worst 0, at ED).
+/// - Thickening: 100 (max_t h(t) - h(ED)) / h(ED) (%), h the segment's mean wall thickness.
+/// - Times to peak: ms from the FIRST frame of the series (t_peak - t_0; the stimulus or R-wave
+///   reference of a beat that starts there), for each quantity.
+struct AhaSegmentPeaks {
+  static constexpr int kSegments = 17;
+  using PerSegment = std::array<double, kSegments>;
+  std::array<PerSegment, 3> strain;           ///< [radial, circumferential, longitudinal], peak values
+  std::array<PerSegment, 3> strain_time_ms;   ///< time to peak of each, from the first frame
+  PerSegment thickness_ed_mm;                 ///< h(ED)
+  PerSegment thickening_percent;
+  PerSegment thickening_time_ms;              ///< time of max h, from the first frame
+  bool any() const;                           ///< any finite value
+};
+
+/// Per-segment peaks of an analysis (see AhaSegmentPeaks); all NaN without AHA labels.
+AhaSegmentPeaks aha_segment_peaks(const MotionAnalysis& a);
+
+/// "basal anterior", ..., "apical lateral", "apex" for s = 1..17 (Cerqueira et al. 2002).
+const std::string& aha_segment_name(int s);
+
 /// All measures with their units and the conventions, as JSON (keys carry the unit: "_mm3",
 /// "_ml", "_deg", "_percent", "_ms"...).
 nlohmann::json to_json(const MotionAnalysis& a);
