@@ -134,41 +134,14 @@ std::uint64_t file_size_of(const fs::path& path) {
 }
 
 namespace {
-
-enum class Format { nifti, metaimage, hdf5 };
-
-Format format_of(const fs::path& path) {
-  const std::string ext = file_extension(path);
-  if (ext == ".nii" || ext == ".nii.gz") return Format::nifti;
-  if (ext == ".mhd" || ext == ".mha") return Format::metaimage;
-  if (ext == ".h5" || ext == ".hdf5") return Format::hdf5;
-  throw InputError(path.string(), "extension",
-                   "unknown image format '" + ext + "': expected .nii, .nii.gz, .mhd, .mha or .h5");
-}
-
-RawVolume read_raw(const fs::path& path, bool with_data) {
-  const Format f = format_of(path);
-  require_readable_file(path);
-  RawVolume r;
-  switch (f) {
-    case Format::nifti: r = read_nifti(path, with_data); break;
-    case Format::metaimage: r = read_metaimage(path, with_data); break;
-    case Format::hdf5: r = read_hdf5_image(path, with_data); break;
-  }
-  // Absurd geometry (1e200 sform, 1e150 spacing) is refused here, for every format: the
-  // consumers (marching cubes, CGAL, rasterisers) run unbounded or die of SIGFPE on it.
-  require_plausible_affine(r.geometry.affine, r.file.empty() ? path.string() : r.file,
-                           f == Format::metaimage && r.affine_source == "header" ? "ElementSpacing/Offset/TransformMatrix"
-                           : f == Format::hdf5 ? "/image/affine" : r.affine_source);
-  return r;
-}
-
 template <class S>
 double load_as_double(const unsigned char* p) {
   S s;
   std::memcpy(&s, p, sizeof(S));
   return static_cast<double>(s);
 }
+
+}  // namespace
 
 double stored_value(const unsigned char* p, DiskType t) {
   switch (t) {
@@ -184,6 +157,43 @@ double stored_value(const unsigned char* p, DiskType t) {
     case DiskType::f64: return load_as_double<double>(p);
   }
   return 0;
+}
+
+namespace {
+
+enum class Format { nifti, metaimage, hdf5 };
+
+Format format_of(const fs::path& path) {
+  const std::string ext = file_extension(path);
+  if (ext == ".nii" || ext == ".nii.gz") return Format::nifti;
+  if (ext == ".mhd" || ext == ".mha") return Format::metaimage;
+  if (ext == ".h5" || ext == ".hdf5") return Format::hdf5;
+  throw InputError(path.string(), "extension",
+                   "unknown image format '" + ext + "': expected .nii, .nii.gz, .mhd, .mha, .h5 or a DICOM folder");
+}
+
+RawVolume read_raw(const fs::path& path, bool with_data) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    // A folder is a DICOM series; its reader checks the geometry it builds.
+    RawVolume r = read_dicom_folder(path, with_data);
+    require_plausible_affine(r.geometry.affine, r.file, "ImageOrientationPatient/ImagePositionPatient/PixelSpacing");
+    return r;
+  }
+  const Format f = format_of(path);
+  require_readable_file(path);
+  RawVolume r;
+  switch (f) {
+    case Format::nifti: r = read_nifti(path, with_data); break;
+    case Format::metaimage: r = read_metaimage(path, with_data); break;
+    case Format::hdf5: r = read_hdf5_image(path, with_data); break;
+  }
+  // Absurd geometry (1e200 sform, 1e150 spacing) is refused here, for every format: the
+  // consumers (marching cubes, CGAL, rasterisers) run unbounded or die of SIGFPE on it.
+  require_plausible_affine(r.geometry.affine, r.file.empty() ? path.string() : r.file,
+                           f == Format::metaimage && r.affine_source == "header" ? "ElementSpacing/Offset/TransformMatrix"
+                           : f == Format::hdf5 ? "/image/affine" : r.affine_source);
+  return r;
 }
 
 /// Frame `frame` of `raw` converted to T (scaling applied, non-finite values set to 0 with a
@@ -270,9 +280,21 @@ Image3<T> read_image(const fs::path& path) {
   // The header alone decides whether the file is 3D, before any voxel is read.
   const detail::RawVolume head = detail::read_raw(path, false);
   PROHEART_REQUIRE(head.frames == 1, path.string(), head.frames_field,
-                   "a 3D image is required, the file holds " << head.frames << " frames");
+                   "a 3D image is required, " << (head.file.empty() ? path.string() : head.file) << " holds "
+                                              << head.frames << " frames: pick one (frame 0 to " << head.frames - 1
+                                              << ", --frame in the tools)");
   const detail::RawVolume raw = detail::read_raw(path, true);
   return detail::convert_frame<T>(raw, 0);
+}
+
+template <class T>
+Image3<T> read_image_frame(const fs::path& path, int frame) {
+  const detail::RawVolume head = detail::read_raw(path, false);
+  PROHEART_REQUIRE(frame >= 0 && frame < head.frames, path.string(), "frame",
+                   "frame " << frame << " does not exist: it holds " << head.frames << " frame"
+                            << (head.frames > 1 ? "s" : "") << ", numbered 0 to " << head.frames - 1);
+  const detail::RawVolume raw = detail::read_raw(path, true);
+  return detail::convert_frame<T>(raw, frame);
 }
 
 Sequence4 read_sequence(const fs::path& path) {
@@ -361,6 +383,7 @@ void write_vector_image(const VectorImage3& image, const fs::path& path) {
 
 #define PROHEART_IMAGE_IO_INSTANTIATE(T)                                                   \
   template Image3<T> read_image<T>(const fs::path&);                                       \
+  template Image3<T> read_image_frame<T>(const fs::path&, int);                            \
   template void write_image<T>(const Image3<T>&, const fs::path&);                         \
   template void write_image<T>(const Image3<T>&, const fs::path&, const NiftiWriteOptions&);
 PROHEART_IMAGE_IO_INSTANTIATE(std::uint8_t)

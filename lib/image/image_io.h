@@ -1,6 +1,9 @@
 #pragma once
 // Reading and writing images and 4D sequences: NIfTI-1/-2 (.nii, .nii.gz, through nifticlib),
 // MetaImage (.mhd + .raw, .mha), HDF5 (.h5) and DICOM series (a folder, through GDCM).
+// Every reader below (read_image_info, read_image, read_image_frame, read_sequence) takes a
+// folder as well as a file: a folder is read as a DICOM series (see read_dicom_series), so every
+// tool that takes a 3D or 4D image takes a DICOM folder.
 //
 // World frame. Every image read or written here carries its index->world affine in the NIfTI
 // world frame, RAS+ in mm: +x towards the patient's Right, +y Anterior, +z Superior. MetaImage
@@ -34,6 +37,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "image/image3.h"
 
@@ -64,17 +68,25 @@ struct NiftiWriteOptions {
   bool nifti2 = false;
 };
 
-/// The header of an image or sequence file (.nii, .nii.gz, .mhd, .mha, .h5).
+/// The header of an image or sequence file (.nii, .nii.gz, .mhd, .mha, .h5) or of a DICOM
+/// folder (its headers only; frames = phases, frame_interval_ms = the mean TriggerTime step).
 ImageInfo read_image_info(const std::filesystem::path& path);
 
-/// Reads a 3D image (.nii, .nii.gz, .mhd, .mha, .h5), converted to T (see the file comment).
-/// Throws InputError if the file holds more than one frame.
+/// Reads a 3D image (.nii, .nii.gz, .mhd, .mha, .h5, or a DICOM folder of one phase), converted
+/// to T (see the file comment). Throws InputError (field dim[4]/dims/frames) if it holds more
+/// than one frame: read_image_frame picks one.
 template <class T>
 Image3<T> read_image(const std::filesystem::path& path);
 
+/// Reads frame `frame` (0-based) of a 4D file or DICOM folder, or frame 0 of a 3D image,
+/// converted to T. InputError naming the field "frame" when frame is not in [0, frames).
+template <class T>
+Image3<T> read_image_frame(const std::filesystem::path& path, int frame);
+
 /// Reads a 4D sequence: a 4D NIfTI (frame interval from pixdim[4] and the time unit of
-/// xyzt_units, sec/msec/usec, converted to ms; frame f at toffset + f * interval), or an .h5
-/// sequence written by write_sequence. A 3D file gives a one-frame sequence at time 0.
+/// xyzt_units, sec/msec/usec, converted to ms; frame f at toffset + f * interval), an .h5
+/// sequence written by write_sequence, or a DICOM folder (read_dicom_series). A 3D file gives a
+/// one-frame sequence at time 0.
 Sequence4 read_sequence(const std::filesystem::path& path);
 
 /// Writes a 3D image, the format chosen by the extension: .nii, .nii.gz (NIfTI-1 unless
@@ -105,17 +117,71 @@ VectorImage3 read_vector_image(const std::filesystem::path& path);
 /// VECTOR. InputError (field "output") for another extension. Atomic.
 void write_vector_image(const VectorImage3& image, const std::filesystem::path& path);
 
-/// Reads a folder of single-frame DICOM images (GDCM) as a 4D sequence: images are grouped into
-/// slices by ImagePositionPatient projected on the slice normal (the cross product of the two
-/// ImageOrientationPatient directions taken column x row, the reverse of DICOM's row x column
-/// normal, so that slices come in the order of the reference NIfTI of the Sunnybrook data; the
-/// affine then has a negative determinant) and ordered in time by TriggerTime (ms) within a slice;
-/// frame f holds the f-th time of every slice, its time being the mean TriggerTime of those
-/// images. The affine is built from ImageOrientationPatient, ImagePositionPatient of the first
-/// slice, PixelSpacing and the spacing between slice positions, converted to NIfTI RAS; index i
-/// runs along the columns, j along the rows, k along the slice normal. RescaleSlope/Intercept
-/// are applied. Throws InputError for an empty folder, mixed orientations or sizes, slices with
-/// different numbers of phases, or unevenly spaced slices.
+// ---- DICOM series --------------------------------------------------------------------------
+//
+// A folder of single-frame DICOM images (GDCM) read as a 4D sequence, cine MRI as scanners write
+// it. The rules, in the order they are applied:
+//  * Files. Every regular file of the folder (not its subfolders) is looked at; file names and
+//    their order play no part in the result. A file GDCM does not parse as DICOM (a README.txt,
+//    .DS_Store, a thumbnail) is skipped with one warning that lists them; a file that starts with
+//    the DICOM preamble ("DICM" at byte 128) yet does not parse is an InputError naming it
+//    (field "file": damaged or truncated). A DICOMDIR (Media Storage Directory, SOP class
+//    1.2.840.10008.1.3.10) is skipped: it indexes the files of a CD/DVD export and holds no
+//    image. Any other DICOM file without PixelData (a structured report, a presentation state, an
+//    encapsulated PDF) is an InputError naming that file (field "PixelData"): a series folder
+//    holds the images only.
+//  * One series. The images are grouped by SeriesInstanceUID (0020,000E); a folder holding more
+//    than one series is an InputError naming the folder (field "SeriesInstanceUID") that lists
+//    each UID with its SeriesNumber, SeriesDescription, image count and one file.
+//  * One grid. Rows/Columns, PixelSpacing and ImageOrientationPatient must be those of every other
+//    image (InputError naming the file that differs and the field).
+//  * Slices. The normal is n = row x column of ImageOrientationPatient (DICOM's normal, the order
+//    dcm2niix uses); images are grouped into slices by ImagePositionPatient . n and the slices
+//    ordered by it, increasing. Slices must be evenly spaced (InputError "ImagePositionPatient").
+//    SliceLocation is never used (scanners disagree on its sign and origin).
+//  * Phases. Within a slice, images are ordered by TriggerTime (0018,1060, ms); every slice must
+//    have the same number of images (InputError naming the folder and field "TriggerTime", the
+//    slice and the phase that has no image), distinct TriggerTimes (two images of one slice and
+//    one TriggerTime: InputError naming the second file). Frame f holds the f-th image of every
+//    slice; its time is the mean TriggerTime of those images.
+//  * Geometry. Index i runs along the columns (ImageOrientationPatient's row direction, spacing
+//    PixelSpacing[1]), j along the rows (column direction, PixelSpacing[0]), k along the stored
+//    slices: the affine's third column is the step between consecutive slices (from
+//    ImagePositionPatient, so a positive multiple of n), its origin ImagePositionPatient of slice
+//    k = 0. The affine is built in DICOM's LPS and converted to NIfTI RAS once (negated x and y
+//    rows). Voxel values are stored * RescaleSlope + RescaleIntercept (0028,1053 / 0028,1052;
+//    1 and 0 when absent; a zero slope is an InputError).
+//  * Only single-frame grey-level images (NumberOfFrames 1, SamplesPerPixel 1) of 8, 16 or 32
+//    bits are read. The read runs first in a forked checking child (GDCM aborts on some damaged
+//    files): a crash there is an InputError naming the folder.
+//
+// The Sunnybrook NIfTI (dcm2nii-era conversion) stores the same slices in the opposite order
+// (k flipped, the affine's third column negated and its origin at the other end): the two are the
+// same image in world space, not index by index.
+
+/// One image of a DICOM series and where read_dicom_series put it.
+struct DicomImageRef {
+  std::filesystem::path file;
+  int instance_number = -1;      ///< InstanceNumber (0020,0013); -1 when absent
+  std::string sop_instance_uid;  ///< SOPInstanceUID (0008,0018); empty when absent
+  int slice = 0;                 ///< k in the sequence's frames
+  int phase = 0;                 ///< the frame index in the sequence
+  double trigger_ms = 0;         ///< its TriggerTime (ms)
+};
+
+/// The layout of a DICOM series, from its headers only.
+struct DicomSeriesInfo {
+  ImageGeometry geometry;              ///< the grid of one frame (NIfTI RAS, mm)
+  std::vector<double> times_ms;        ///< per frame: the mean TriggerTime of its images (ms)
+  std::vector<DicomImageRef> images;   ///< every image, ordered by slice then phase
+  std::string series_uid, series_description;
+};
+
+/// The layout of the series in `folder` (headers only, the rules above).
+DicomSeriesInfo read_dicom_series_info(const std::filesystem::path& folder);
+
+/// Reads the series in `folder` as a 4D sequence (the rules above); the same as
+/// read_sequence(folder).
 Sequence4 read_dicom_series(const std::filesystem::path& folder);
 
 }  // namespace proheart

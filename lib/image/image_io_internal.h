@@ -16,6 +16,8 @@ namespace proheart::detail {
 enum class DiskType { u8, i8, i16, u16, i32, u32, i64, u64, f32, f64 };
 
 std::size_t disk_type_size(DiskType t);
+/// The stored value at `p` (native byte order) as a double.
+double stored_value(const unsigned char* p, DiskType t);
 const char* disk_type_name(DiskType t);
 /// The VoxelType that holds every value of a stored type (see ImageInfo::stored_type).
 VoxelType widened_voxel_type(DiskType t, bool scaled);
@@ -72,5 +74,7 @@ RawVolume read_metaimage(const std::filesystem::path& path, bool with_data);
 void write_metaimage(const VolumeToWrite& v, const std::filesystem::path& path);
 RawVolume read_hdf5_image(const std::filesystem::path& path, bool with_data);
 void write_hdf5_image(const VolumeToWrite& v, const std::filesystem::path& path);
+/// A folder of DICOM images (dicom_io.cpp): one frame per phase, times from TriggerTime.
+RawVolume read_dicom_folder(const std::filesystem::path& folder, bool with_data);
 
 }  // namespace proheart::detail
