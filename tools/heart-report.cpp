@@ -4,12 +4,14 @@
 // inertia of the closed LV cavity at ED; rotation about it at base, equator and apex (degrees,
 // counter-clockwise seen from the apex positive), twist and torsion; radial contraction; wall
 // thickness per AHA segment; Green-Lagrange strain (radial, circumferential, longitudinal),
-// global and per segment, with time to peak.
+// global and per segment, with time to peak; the AHA 17-segment bull's-eye plots of peak strain,
+// peak wall thickening and time to peak circumferential strain.
 //
 // Input: a heart model (.h5, from the meshing/anatomy tools) and a time series of its node
 // displacements (.h5, from simulate-heart, the segmentation, or make-phantom). Output folder:
 // report.json (all measures with units and conventions), volumes/rotation/radial/thickness/
-// strain .csv, the matching .png plots and report.html. With --truth (make-phantom's
+// strain .csv, the matching .png plots, aha_segments.csv and bullseye_<quantity>.png (with AHA
+// labels) and report.html. With --truth (make-phantom's
 // truth.json) the errors are printed beside the values and stored in report.json.
 //
 // Sample runs:
@@ -123,8 +125,9 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) inputs.emplace_back(truth_path);
     for (const char* f : {"report.json", "report.html", "volumes.csv", "rotation.csv", "radial.csv", "thickness.csv",
                           "strain.csv", "volumes.png", "rotation.png", "radial.png", "thickness.png", "strain.png",
-                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv"})
+                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv", "aha_segments.csv"})
       require_not_an_input(dir / f, inputs);
+    for (const auto& q : bullseye_quantities()) require_not_an_input(dir / ("bullseye_" + q + ".png"), inputs);
     create_output_folder(dir);
     HeartReportOptions o;
     o.inputs = {{"Model", model_path}, {"Series", series_path}, {"Frames", std::to_string(a.times_ms.size())}};

@@ -1,6 +1,8 @@
 #include "io/report.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -8,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text.h"
+#include "io/bullseye.h"
 #include "io/plot.h"
 
 namespace proheart {
@@ -92,6 +95,7 @@ void write_html_report(const HtmlReport& r, const fs::path& path) {
        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}\n"
        "th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
        "figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{color:#555;font-size:0.95em}\n"
+       ".grid{display:flex;flex-wrap:wrap;gap:0 2%}.grid figure{flex:0 0 49%;margin:0.8em 0}\n"
        "</style>\n</head>\n<body>\n<h1>"
     << xml_escape(r.title) << "</h1>\n";
   if (!r.inputs.empty()) {
@@ -122,6 +126,30 @@ void write_html_report(const HtmlReport& r, const fs::path& path) {
   for (const auto& f : r.figures)
     h << "<figure><img src=\"" << xml_escape(f.file) << "\" alt=\"" << xml_escape(f.caption)
       << "\"><figcaption>" << xml_escape(f.caption) << "</figcaption></figure>\n";
+  for (const auto& sec : r.sections) {
+    h << "<h2>" << xml_escape(sec.heading) << "</h2>\n";
+    if (!sec.text.empty()) h << "<p>" << xml_escape(sec.text) << "</p>\n";
+    if (!sec.figures.empty()) {
+      h << "<div class=\"grid\">\n";
+      for (const auto& f : sec.figures)
+        h << "<figure><img src=\"" << xml_escape(f.file) << "\" alt=\"" << xml_escape(f.caption)
+          << "\"><figcaption>" << xml_escape(f.caption) << "</figcaption></figure>\n";
+      h << "</div>\n";
+    }
+    for (const auto& t : sec.tables) {
+      h << "<table>\n<tr>";
+      for (const auto& c : t.header) h << "<th>" << xml_escape(c) << "</th>";
+      h << "</tr>\n";
+      for (const auto& row : t.rows) {
+        h << "<tr>";
+        for (std::size_t c = 0; c < row.size(); ++c)
+          h << (c == 0 ? "<td>" : "<td class=\"num\">") << xml_escape(row[c]) << "</td>";
+        h << "</tr>\n";
+      }
+      h << "</table>\n";
+      if (!t.caption.empty()) h << "<p class=\"caption\">" << xml_escape(t.caption) << "</p>\n";
+    }
+  }
   if (!r.notes.empty()) {
     h << "<h2>Notes</h2>\n<ul>\n";
     for (const auto& n : r.notes) h << "<li>" << xml_escape(n) << "</li>\n";
@@ -226,6 +254,12 @@ TruthComparison compare_with_phantom_truth(const MotionAnalysis& a, const nlohma
     throw InputError(file, "", std::string("unexpected truth JSON: ") + ex.what());
   }
   return out;
+}
+
+const std::vector<std::string>& bullseye_quantities() {
+  static const std::vector<std::string> q = {"radial_strain", "circumferential_strain", "longitudinal_strain",
+                                             "thickening", "time_to_peak"};
+  return q;
 }
 
 nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, const HeartReportOptions& o) {
@@ -437,6 +471,113 @@ nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, 
       figs.push_back({"strain_segments.png", "Peak (largest absolute) strain per AHA segment."});
     }
   }
+  // AHA bull's-eye plots of the per-segment peaks.
+  std::vector<HtmlSection> sections;
+  std::vector<std::string> notes = a.notes;
+  const AhaSegmentPeaks sp = aha_segment_peaks(a);
+  if (sp.any()) {
+    auto finite = [](const AhaSegmentPeaks::PerSegment& v) {
+      return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    auto times100 = [](AhaSegmentPeaks::PerSegment v) {
+      for (double& x : v) x *= 100.0;
+      return v;
+    };
+    static const char* comp[3] = {"radial", "circumferential", "longitudinal"};
+    static const char* sym[3] = {"E_rr", "E_cc", "E_ll"};
+    static const char* extreme[3] = {"maximum", "minimum", "minimum"};
+    const std::string t0 = fmt(t.front(), 0);
+    HtmlSection sec;
+    sec.heading = "AHA 17-segment bull's-eye plots";
+    sec.text = "Per AHA segment (Cerqueira et al. 2002), drawn as seen from the apex: basal segments 1-6 on the "
+               "outer ring, mid 7-12, apical 13-16, the apex 17 in the centre; anterior at the top, septum on the "
+               "left. Peak strain is the extreme of the segment's mean Green-Lagrange strain (relative to ED) in the "
+               "physiological direction: maximum for radial, minimum for circumferential and longitudinal. "
+               "Thickening is 100 (max h - h_ED)/h_ED of the segment's mean wall thickness. Times are from the first "
+               "frame (t = " + t0 + " ms). Grey: no data (the model has no tets or outer-wall vertices there).";
+    CsvTable csv{{"segment"}, {{}}};
+    for (int n = 1; n <= AhaSegmentPeaks::kSegments; ++n) csv.columns[0].push_back(n);
+    HtmlTable table;
+    table.header = {"Segment"};
+    std::vector<std::pair<std::string, AhaSegmentPeaks::PerSegment>> cols;  // HTML columns, rounded below
+    auto plot = [&](const std::string& q, BullseyePlot p, const std::string& caption) {
+      const std::string file = "bullseye_" + q + ".png";
+      write_bullseye(p, dir / file);
+      sec.figures.push_back({file, caption});
+    };
+    for (int c = 0; c < 3; ++c) {
+      const auto& v = sp.strain[static_cast<std::size_t>(c)];
+      if (!finite(v)) continue;
+      const std::string cn = comp[c];
+      csv.header.push_back("peak_" + cn + "_strain_percent");
+      const AhaSegmentPeaks::PerSegment pct = times100(v);
+      csv.columns.push_back({pct.begin(), pct.end()});
+      csv.header.push_back("time_to_peak_" + cn + "_strain_ms");
+      const auto& tv = sp.strain_time_ms[static_cast<std::size_t>(c)];
+      csv.columns.push_back({tv.begin(), tv.end()});
+      cols.emplace_back("Peak " + cn + " strain (%)", pct);
+      BullseyePlot p;
+      p.title = "Peak " + cn + " strain";
+      p.subtitle = std::string(extreme[c]) + " of the segment's mean " + sym[c] + " (Green-Lagrange, relative to ED)";
+      p.unit = cn + " strain (%)";
+      p.values = pct;
+      p.scale = BullseyeScale::diverging;
+      p.decimals = 1;
+      plot(cn + "_strain", p,
+           "Peak " + cn + " strain per AHA segment (" + extreme[c] + " of the segment's mean " + sym[c] + ", %).");
+    }
+    if (finite(sp.thickening_percent)) {
+      csv.header.insert(csv.header.end(), {"ed_thickness_mm", "peak_thickening_percent", "time_to_peak_thickening_ms"});
+      csv.columns.push_back({sp.thickness_ed_mm.begin(), sp.thickness_ed_mm.end()});
+      csv.columns.push_back({sp.thickening_percent.begin(), sp.thickening_percent.end()});
+      csv.columns.push_back({sp.thickening_time_ms.begin(), sp.thickening_time_ms.end()});
+      cols.emplace_back("ED thickness (mm)", sp.thickness_ed_mm);
+      cols.emplace_back("Peak thickening (%)", sp.thickening_percent);
+      double hi = 0;
+      for (double x : sp.thickening_percent)
+        if (std::isfinite(x)) hi = std::max(hi, x);
+      BullseyePlot p;
+      p.title = "Peak wall thickening";
+      p.subtitle = "100 (max h - h_ED) / h_ED, h = the segment's mean wall thickness";
+      p.unit = "thickening (%)";
+      p.values = sp.thickening_percent;
+      p.scale = BullseyeScale::sequential;
+      p.vmin = 0;  // thickening >= 0 by definition (the maximum includes ED)
+      p.vmax = nice_ticks(0, hi > 0 ? hi : 1, 5).back();
+      p.decimals = 1;
+      plot("thickening", p, "Peak wall thickening per AHA segment (%), from the ED wall thickness.");
+    }
+    const auto& ttp = sp.strain_time_ms[1];
+    if (finite(ttp)) {
+      cols.emplace_back("Time to peak circumferential strain (ms)", ttp);
+      BullseyePlot p;
+      p.title = "Time to peak circumferential strain";
+      p.subtitle = "ms from the first frame (t = " + t0 + " ms) to the minimum of the segment's mean E_cc";
+      p.unit = "time to peak (ms)";
+      p.values = ttp;
+      p.scale = BullseyeScale::sequential;
+      p.decimals = 0;
+      plot("time_to_peak", p,
+           "Time to peak circumferential strain per AHA segment (ms from the first frame); its spread across "
+           "segments is the mechanical dispersion.");
+    }
+    write_csv(csv, dir / "aha_segments.csv");
+    data_files.push_back("aha_segments.csv");
+    for (const auto& [name, v] : cols) table.header.push_back(name);
+    for (int n = 1; n <= AhaSegmentPeaks::kSegments; ++n) {
+      std::vector<std::string> row{std::to_string(n) + " " + aha_segment_name(n)};
+      for (const auto& [name, v] : cols)
+        row.push_back(fmt(v[static_cast<std::size_t>(n - 1)], name.find("(ms)") != std::string::npos ? 0 : 1));
+      table.rows.push_back(row);
+    }
+    table.caption = "n/a: no data for that segment.";
+    sec.tables.push_back(table);
+    sections.push_back(sec);
+  } else {
+    notes.push_back("no AHA segment labels in the model (or no strain and no thickness): no per-segment peaks, no "
+                    "bull's-eye plots");
+    j["notes"] = notes;
+  }
   // Summary rows.
   std::vector<SummaryRow> rows;
   auto row = [&](const std::string& name, double v, const std::string& unit, int dec) {
@@ -490,9 +631,10 @@ nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, 
   h.rows = rows;
   for (const auto& [k, v] : j["conventions"].items()) h.conventions.push_back(k + ": " + v.get<std::string>());
   h.figures = figs;
+  h.sections = sections;
   data_files.insert(data_files.begin(), "report.json");
   h.data_files = data_files;
-  h.notes = a.notes;
+  h.notes = notes;
   write_json_file(j, dir / "report.json");
   write_html_report(h, dir / "report.html");
   return j;

@@ -32,12 +32,26 @@ struct HtmlFigure {
   std::string file;     ///< path relative to the HTML page
   std::string caption;
 };
+/// A table of text cells under a header row.
+struct HtmlTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string caption;  ///< shown under the table, may be empty
+};
+/// A section after the figures: a heading, a paragraph, figures side by side, tables.
+struct HtmlSection {
+  std::string heading;
+  std::string text;
+  std::vector<HtmlFigure> figures;  ///< laid out two per row
+  std::vector<HtmlTable> tables;
+};
 struct HtmlReport {
   std::string title;
   std::vector<std::pair<std::string, std::string>> inputs;  ///< (name, value) shown above the table
   std::vector<SummaryRow> rows;
   std::vector<std::string> conventions;
   std::vector<HtmlFigure> figures;
+  std::vector<HtmlSection> sections;    ///< after the figures
   std::vector<std::string> data_files;  ///< links (relative paths)
   std::vector<std::string> notes;
 };
@@ -71,10 +85,17 @@ struct HeartReportOptions {
   const nlohmann::json* cycle = nullptr;
 };
 
+/// The AHA bull's-eye plots write_heart_report draws (bullseye_<quantity>.png), in this order:
+/// peak radial, circumferential and longitudinal strain, peak thickening, time to peak
+/// circumferential strain.
+const std::vector<std::string>& bullseye_quantities();
+
 /// Writes into `dir` (which must exist): report.json (to_json(a) + metadata + truth
 /// comparison), volumes.csv, rotation.csv, radial.csv, thickness.csv, strain.csv (when computed),
 /// volumes.png, rotation.png, radial.png, thickness.png, strain.png, strain_segments.png (when
-/// computed), pv_loop.png and pressure_volume.csv (with options.cycle), report.html. Returns
+/// computed), pv_loop.png and pressure_volume.csv (with options.cycle), with AHA labels the
+/// per-segment peaks aha_segments.csv and the bull's-eye plots bullseye_<quantity>.png (those of
+/// the quantities computed; segments the model lacks drawn as "no data"), report.html. Returns
 /// the report JSON. InputError (field "cycle.<key>") for a cycle record of the wrong shape.
 nlohmann::json write_heart_report(const MotionAnalysis& a, const std::filesystem::path& dir,
                                   const HeartReportOptions& options = {});
