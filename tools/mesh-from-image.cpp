@@ -1,6 +1,9 @@
 // mesh-from-image: the whole meshing path of the seed, from a 3D image to the heart model.
 //   1. read the image (NIfTI, MetaImage, HDF5)
-//   2. select the myocardium: an intensity range (--threshold LO HI) or labels (--labels L...)
+//   2. thick slices (slice spacing > 2x the in-plane spacing, or --thick-slices on): shape-based
+//      interpolation onto ~isotropic voxels (--slice-spacing), the LV cavity closed at the apex
+//      when the stack stops before it (image/shape_interpolation.h); then select the myocardium:
+//      an intensity range (--threshold LO HI, the mask is interpolated) or labels (--labels L...)
 //   3. clean up: morphological closing (--closing-mm), keep the largest 6-connected component
 //   4. marching cubes (closed, manifold surface in world mm), optional Taubin smoothing
 //   5. decimation (CGAL edge collapse, Garland-Heckbert), Hausdorff distance reported
@@ -19,6 +22,10 @@
 //       --atlas sample_data/atlas/atlas_zones.nii.gz --atlas-fibres sample_data/atlas/atlas_fibres.nii.gz
 //   mesh-from-image image.nii.gz --threshold 100 400 --closing-mm 2 --decimate-faces 8000
 //       --cell-size 3.5 --facet-distance 0.4 --out out/ --name patient1
+//   mesh-from-image SCD0000301_frame20_gt.nii.gz --labels 2 --lv-label 1 --out out/sunnybrook
+//       (1.29 x 1.29 x 8 mm cine labels: interpolated to 1.33 mm slices, apex closed)
+//
+// The image -> tetrahedra chain is tetmesh/mesh_from_image.h; this tool parses, calls, writes.
 
 #include <CLI/CLI.hpp>
 
@@ -33,17 +40,11 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
-#include "image/components.h"
 #include "image/image_io.h"
-#include "image/morphology.h"
-#include "image/threshold.h"
 #include "io/heart_model_io.h"
-#include "surface/decimate.h"
-#include "surface/marching_cubes.h"
-#include "surface/smoothing.h"
 #include "surface/surface_io.h"
+#include "tetmesh/mesh_from_image.h"
 #include "tetmesh/quality.h"
-#include "tetmesh/tetrahedralize.h"
 #include "tetmesh/vtu_io.h"
 #include "tool_main.h"
 
@@ -57,10 +58,7 @@ int main(int argc, char** argv) {
   double closing_mm = 0;
   bool keep_largest = true, label_domain = false;
   int smooth = 0, decimate_faces = 8000;
-  TetCriteria c;
-  c.facet_size_mm = 3.0;
-  c.facet_distance_mm = 0.5;
-  c.cell_size_mm = 3.0;
+  TetCriteria c = MeshFromImageParams::default_criteria();
   app.add_option("IMAGE", in, "3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
   app.add_option("--out", out_dir, "Output folder (created if absent)")->required();
   app.add_option("--name", name, "Stem of the output files")->capture_default_str();
@@ -99,6 +97,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--label-domain", label_domain,
                "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
+  std::string thick = "auto";
+  double thick_ratio = 2.0, slice_spacing = 0;
+  app.add_option("--thick-slices", thick,
+                 "Shape-based interpolation of thick slices: auto (when the slice spacing exceeds --thick-ratio x "
+                 "the in-plane spacing), on or off")
+      ->capture_default_str();
+  app.add_option("--thick-ratio", thick_ratio, "Slice / in-plane spacing ratio above which auto interpolates (> 0)")
+      ->capture_default_str();
+  app.add_option("--slice-spacing", slice_spacing,
+                 "Slice spacing after interpolation (mm, >= 0; 0 = the in-plane spacing), rounded to a whole "
+                 "divisor of the input's")
+      ->capture_default_str();
 
   return tool_main(app, argc, argv, [&] {
     PROHEART_REQUIRE(o_thr->count() || o_lab->count(), "", "--threshold/--labels",
@@ -110,6 +120,11 @@ int main(int argc, char** argv) {
                           {"--cell-size", c.cell_size_mm}})
       PROHEART_REQUIRE(v > 0, "", opt, "must be > 0 mm, got " << v);
     check_criteria(c);
+    MeshFromImageParams mp;
+    mp.thick_slices = parse_thick_slice_mode(thick, "--thick-slices");
+    PROHEART_REQUIRE(thick_ratio > 0, "", "--thick-ratio", "must be > 0, got " << thick_ratio);
+    PROHEART_REQUIRE(std::isfinite(slice_spacing) && slice_spacing >= 0, "", "--slice-spacing",
+                     "must be >= 0 mm (0 = the in-plane spacing), got " << slice_spacing);
     for (auto [opt, v] : {std::pair{"--alpha-endo", ap.ldrb.alpha_endo_deg}, {"--alpha-epi", ap.ldrb.alpha_epi_deg}})
       PROHEART_REQUIRE(std::abs(v) <= 90, "", opt, "must be within [-90, 90] degrees, got " << v);
     AtlasInput atlas;
@@ -159,7 +174,10 @@ int main(int argc, char** argv) {
                               {"alpha_epi_deg", ap.ldrb.alpha_epi_deg},
                               {"atlas", atlas_path},
                               {"atlas_fibres", atlas_fibres_path},
-                              {"align", align}};
+                              {"align", align},
+                              {"thick_slices", thick},
+                              {"thick_ratio", thick_ratio},
+                              {"slice_spacing_mm", slice_spacing}};
     if (o_thr->count()) options["threshold"] = range;
     if (o_lab->count()) options["labels"] = labels;
     PROHEART_DEBUG("options: " << options.dump());
@@ -175,65 +193,56 @@ int main(int argc, char** argv) {
       clock.reset();
     };
 
-    // 1-2. image -> mask
-    Mask3 mask;
-    Labels3 L;  // the label image, kept for the surface tags
-    if (o_thr->count()) {
+    // 1-6. image -> [thick-slice interpolation] -> mask -> cleanup -> surface -> tetrahedra
+    mp.threshold = o_thr->count() > 0;
+    if (mp.threshold) {
       PROHEART_REQUIRE(range[0] <= range[1], "", "--threshold", "LO must be <= HI, got " << range[0] << " " << range[1]);
-      mask = threshold_range(read_image<float>(in), range[0], range[1]);
-    } else {
-      L = read_image<std::int32_t>(in);
-      const std::set<int> keep(labels.begin(), labels.end());
-      mask = L.like<std::uint8_t>(0);
-      for (std::size_t i = 0; i < L.size(); ++i) mask[i] = keep.count(L[i]) ? 1 : 0;
+      mp.lo = range[0];
+      mp.hi = range[1];
     }
-    std::size_t voxels = count_nonzero(mask);
-    PROHEART_REQUIRE(voxels > 0, in, o_thr->count() ? "--threshold" : "--labels",
-                     "no voxel selected: the myocardium mask is empty");
-    stage("read_and_select", 1);
-
-    // 3. cleanup
-    if (closing_mm > 0) mask = closing(mask, closing_mm);
-    const Components comps = connected_components(mask, 6);
-    if (keep_largest && comps.count > 1) {
-      PROHEART_INFO("mask has " << comps.count << " 6-connected components: keeping the largest (--keep-all to keep all)");
-      mask = keep_largest_component(mask, 6);
+    mp.labels = labels;
+    mp.closing_mm = closing_mm;
+    mp.keep_largest = keep_largest;
+    mp.smooth = smooth;
+    mp.decimate_faces = decimate_faces;
+    mp.label_domain = label_domain;
+    mp.criteria = c;
+    mp.thick_ratio = thick_ratio;
+    mp.interpolation.slice_spacing_mm = slice_spacing;
+    if (!mp.threshold && anatomy && !labels.empty()) {
+      // The apex closure: the LV cavity closed by the (first) myocardium label.
+      mp.interpolation.cavity_label = ap.tags.lv_blood_label;
+      mp.interpolation.wall_label = labels.front();
     }
-    voxels = count_nonzero(mask);
-    stage("cleanup", 2);
-
-    // 4-5. surface
-    TriMesh surface = marching_cubes(mask);
-    const auto mc_faces = surface.face_count();
-    if (smooth > 0) {
-      TaubinParams tp;
-      tp.iterations = smooth;
-      taubin_smooth(surface, tp);
+    mp.source = in;
+    mp.labels_field = "--labels";
+    mp.threshold_field = "--threshold";
+    Labels3 L0;
+    Image3<float> intensity;
+    if (mp.threshold)
+      intensity = read_image<float>(in);
+    else
+      L0 = read_image<std::int32_t>(in);
+    std::size_t stage_no = 0;
+    const MeshFromImageResult mr = mesh_from_image(L0, intensity, mp, [&](const char* key) { stage(key, ++stage_no); });
+    L0 = Labels3();
+    intensity = Image3<float>();
+    const Labels3& L = mr.labels;  // the label image the mesh came from, for the surface tags
+    if (mr.interpolated && mr.interpolation.base_slice >= 0) {
+      // A short-axis stack: the base is the basal slice's face (where the cavity is open), and
+      // the long axis runs from the base's centre to the apex (a round, dilated LV has no clear
+      // principal axis).
+      ap.tags.has_base_plane = true;
+      ap.tags.base_point_mm = mr.interpolation.base_point_mm;
+      ap.tags.base_normal = mr.interpolation.base_normal;
+      ap.axis_method = AxisMethod::base_apex;
     }
-    stage("marching_cubes", 3);
-    double hausdorff = 0, mean_distance = 0;
-    if (decimate_faces > 0) {
-      DecimateParams dp;
-      dp.target_faces = decimate_faces;
-      DecimateResult d = decimate(surface, dp);
-      surface = std::move(d.mesh);
-      hausdorff = d.hausdorff_mm;
-      mean_distance = d.mean_distance_mm;
-    }
-    stage("decimation", 4);
-
-    // 6. tetrahedra
-    TetMesh mesh;
-    if (label_domain) {
-      Labels3 myo = mask.like<std::int32_t>(0);
-      for (std::size_t i = 0; i < mask.size(); ++i) myo[i] = mask[i] ? 1 : 0;
-      mesh = tetrahedralize_labels(myo, {1}, c);
-    } else {
-      mesh = tetrahedralize_surface(surface, c);
-    }
-    stage("tetrahedra", 5);
-    const TetQuality q = tet_quality(mesh);
-    PROHEART_ASSERT(q.inverted == 0 && q.flat == 0, "meshing produced inverted or flat tets");
+    const TetMesh& mesh = mr.mesh;
+    const TetQuality& q = mr.quality;
+    const TriMesh& surface = mr.surface;
+    const std::size_t voxels = mr.mask_voxels;
+    const auto mc_faces = mr.marching_cubes_faces;
+    const double hausdorff = mr.hausdorff_mm;
 
     // 7. anatomy
     HeartModel model;
@@ -269,14 +278,7 @@ int main(int argc, char** argv) {
 
     // 8. outputs
     create_output_folder(dir);
-    nlohmann::json quality = {{"quality", to_json(q)},
-                              {"surface", {{"marching_cubes_faces", mc_faces},
-                                           {"faces", surface.face_count()},
-                                           {"decimation_hausdorff_mm", hausdorff},
-                                           {"decimation_mean_distance_mm", mean_distance}}},
-                              {"points", mesh.point_count()},
-                              {"mask_voxels", voxels},
-                              {"mask_components", comps.count}};
+    nlohmann::json quality = mr.to_json();
     model.metadata["source_image"] = in;
     model.metadata["tool"] = "mesh-from-image";
     model.metadata["parameters"] = options;
@@ -294,6 +296,7 @@ int main(int argc, char** argv) {
       f.commit();
     }
     std::cout << "mesh-from-image: " << voxels << " voxels -> " << mc_faces << " -> " << surface.face_count()
+ << (mr.interpolated ? " (thick slices interpolated to " + std::to_string(mr.interpolation.output_slice_spacing_mm).substr(0, 5) + " mm)" : std::string())
               << " faces (Hausdorff " << hausdorff << " mm) -> " << q.tets << " tets, " << mesh.point_count()
               << " points, min dihedral " << q.min_dihedral_deg << " deg, " << q.inverted << " inverted; "
               << anatomy_summary << "; "

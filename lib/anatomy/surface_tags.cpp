@@ -126,7 +126,16 @@ SurfaceMap tag_surfaces_from_labels(const TetMesh& mesh, const Labels3& labels, 
   }
   PROHEART_REQUIRE(std::count(tag.begin(), tag.end(), kLv) > 0, "", "lv_endo",
                    "no boundary triangle of the mesh faces the LV cavity label " << p.lv_blood_label);
-  tag_base(mesh.points, B, fr, tag, p.base_angle_deg, p.base_band_mm > 0 ? p.base_band_mm : std::max(2.0, vmax));
+  const double band = p.base_band_mm > 0 ? p.base_band_mm : std::max(2.0, vmax);
+  if (p.has_base_plane) {
+    const Vec3 n = p.base_normal.normalized();
+    const double cos_max = std::cos(p.base_angle_deg * kPi / 180.0);
+    for (Eigen::Index t = 0; t < B.rows(); ++t)
+      if (tag[t] == kEpi && fr.normal[t].dot(n) > cos_max && std::abs((fr.centroid[t] - p.base_point_mm).dot(n)) < band)
+        tag[t] = kBase;
+  } else {
+    tag_base(mesh.points, B, fr, tag, p.base_angle_deg, band);
+  }
   remove_pinches(B, tag, mesh.point_count());
   return collect(B, tag);
 }

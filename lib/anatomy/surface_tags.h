@@ -27,6 +27,14 @@ struct SurfaceTagParams {
   double base_angle_deg = 40;
   /// ...and centroid within this distance (mm) of the most basal point; 0 = max(2 mm, 1 voxel).
   double base_band_mm = 0;
+  /// A known base plane (a short-axis stack's basal slice face, where the cavity is open): when
+  /// set, the base is the epicardial triangles whose normal is within base_angle_deg of
+  /// `base_normal` (unit, pointing out of the heart) and whose centroid is within base_band_mm
+  /// (0 = max(2 mm, 1 voxel)) of the plane, instead of the LV axis's basal end (which a round,
+  /// dilated LV defines poorly).
+  bool has_base_plane = false;
+  Vec3 base_point_mm = Vec3::Zero();
+  Vec3 base_normal = Vec3::UnitZ();
 };
 
 /// Tags the boundary of `mesh` from `labels` (the label image it was made from, same world
