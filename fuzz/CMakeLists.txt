@@ -15,6 +15,7 @@ proheart_fuzz_target(nifti fuzz_images.cpp proheart_image PROHEART_FUZZ_EXT=".ni
 proheart_fuzz_target(metaimage fuzz_images.cpp proheart_image PROHEART_FUZZ_EXT=".mha")
 proheart_fuzz_target(image_h5 fuzz_images.cpp proheart_image PROHEART_FUZZ_EXT=".h5")
 proheart_fuzz_target(dicom fuzz_dicom.cpp proheart_image)
+proheart_fuzz_target(contours fuzz_contours.cpp proheart_image)
 proheart_fuzz_target(obj fuzz_surfaces.cpp proheart_surface PROHEART_FUZZ_EXT=".obj")
 proheart_fuzz_target(ply fuzz_surfaces.cpp proheart_surface PROHEART_FUZZ_EXT=".ply")
 proheart_fuzz_target(stl fuzz_surfaces.cpp proheart_surface PROHEART_FUZZ_EXT=".stl")

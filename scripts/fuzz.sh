@@ -6,9 +6,9 @@
 #   scripts/fuzz.sh [--seconds S] [--corpus] [TARGET...]
 #     --seconds S   time per target (default 60)
 #     --corpus      rewrite the seed corpora with proheart's writers first (then commit them)
-#     TARGET        nifti metaimage image_h5 dicom obj ply stl vtp vtu medit heart_model
+#     TARGET        nifti metaimage image_h5 dicom contours obj ply stl vtp vtu medit heart_model
 #                   time_series scene (default: all)
-# Not part of CI (13 targets x 60 s); run it after changing a reader.
+# Not part of CI (14 targets x 60 s); run it after changing a reader.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=60
@@ -21,7 +21,7 @@ while [ $# -gt 0 ]; do
     *) targets+=("$1"); shift ;;
   esac
 done
-[ ${#targets[@]} -gt 0 ] || targets=(nifti metaimage image_h5 dicom obj ply stl vtp vtu medit heart_model time_series scene)
+[ ${#targets[@]} -gt 0 ] || targets=(nifti metaimage image_h5 dicom contours obj ply stl vtp vtu medit heart_model time_series scene)
 
 build=build-fuzz
 launcher=()

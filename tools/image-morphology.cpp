@@ -9,6 +9,7 @@
 //   image-morphology mask.nii.gz eroded.nii.gz --op erode --radius 3
 //   image-morphology mask.nii.gz closed.nii.gz --op close --radius 5 --fill-holes
 //   image-morphology mask.nii.gz opened.nii.gz --op open --radius 2 --keep-largest --connectivity 6
+//   image-morphology labels_4d.nii.gz es_closed.nii.gz --op close --radius 3 --frame 6
 //
 // Prints one line: the operation, the radius in mm and in voxels along each axis, and the
 // foreground voxels before and after. Exit status: 0 done, 2 bad input (unreadable mask, voxel
@@ -37,8 +38,10 @@ int main(int argc, char** argv) {
   std::string in, out, op_name;
   double radius = -1;
   bool keep_largest = false, fill = false;
-  int connectivity = 26;
-  app.add_option("input", in, "Input mask (nonzero = foreground; .nii, .nii.gz, .mhd, .mha, .h5)")->required();
+  int connectivity = 26, frame = -1;
+  app.add_option("input", in, "Input mask (nonzero = foreground; .nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder")
+      ->required();
+  app.add_option("--frame", frame, "Frame to read from a 4D image or DICOM folder (0-based; default: the image must be 3D)")->check(CLI::NonNegativeNumber);
   app.add_option("output", out, "Output mask (uint8 0/1, same grid; format from the extension)")->required();
   app.add_option("--op", op_name, "Operation")->required()->check(CLI::IsMember({"erode", "dilate", "open", "close"}));
   app.add_option("-r,--radius", radius, "Ball radius (mm, >= 0)")->required();
@@ -56,8 +59,9 @@ int main(int argc, char** argv) {
                      "must be a finite distance >= 0 mm, got " << radius);
     PROHEART_DEBUG("image-morphology: input " << in << ", output " << out << ", op " << op_name << ", radius "
                                               << radius << " mm, keep-largest " << keep_largest
-                                              << ", fill-holes " << fill << ", connectivity " << connectivity);
-    const Mask3 mask = read_image<std::uint8_t>(in);
+                                              << ", fill-holes " << fill << ", connectivity " << connectivity
+                                              << ", frame " << frame);
+    const Mask3 mask = frame >= 0 ? read_image_frame<std::uint8_t>(in, frame) : read_image<std::uint8_t>(in);
     const Vec3i rv = ball_radius_voxels(mask.geometry(), radius);
     const auto t0 = std::chrono::steady_clock::now();
     Mask3 result = morphology(mask, op, radius);

@@ -8,6 +8,7 @@
 //   image-threshold heart.nii.gz mask.nii.gz --value 150 --keep-largest --fill-holes
 //   image-threshold labels.nii.gz lv.nii.gz --range 2 2
 //   image-threshold ct.nii.gz body.nii.gz --otsu --bins 512 --keep-largest --connectivity 6
+//   image-threshold cine_dicom/ ed_mask.nii.gz --otsu --frame 19   (a DICOM folder, frame 19)
 //
 // Prints one line: the method and threshold, the voxels in the image and in the mask, and what
 // the component steps did. Exit status: 0 done, 2 bad input (unreadable image, no or several
@@ -39,7 +40,13 @@ struct Options {
   int bins = 256;
   bool keep_largest = false, fill = false;
   int connectivity = 26;
+  int frame = -1;  ///< frame of a 4D input; -1: the input must be 3D
 };
+
+template <class T>
+Image3<T> read_input(const Options& o) {
+  return o.frame >= 0 ? read_image_frame<T>(o.in, o.frame) : read_image<T>(o.in);
+}
 
 /// Thresholds an image of voxel type T; returns the mask and describes the method in `how`.
 template <class T>
@@ -66,7 +73,8 @@ int main(int argc, char** argv) {
                "largest component with holes filled",
                "image-threshold"};
   Options o;
-  app.add_option("input", o.in, "Input 3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
+  app.add_option("input", o.in, "Input 3D image (.nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder")->required();
+  app.add_option("--frame", o.frame, "Frame to read from a 4D image or DICOM folder (0-based; default: the image must be 3D)")->check(CLI::NonNegativeNumber);
   app.add_option("output", o.out, "Output mask (uint8 0/1, same grid; format from the extension)")->required();
   auto* value = app.add_option("--value", o.value, "Mask = voxels >= T")->expected(1);
   auto* range = app.add_option("--range", o.range, "Mask = voxels with LO <= value <= HI")->expected(2);
@@ -91,7 +99,8 @@ int main(int argc, char** argv) {
     PROHEART_DEBUG("image-threshold: input " << o.in << ", output " << o.out << ", method "
                                              << (o.otsu ? "otsu" : !o.range.empty() ? "range" : "value")
                                              << ", bins " << o.bins << ", keep-largest " << o.keep_largest
-                                             << ", fill-holes " << o.fill << ", connectivity " << o.connectivity);
+                                             << ", fill-holes " << o.fill << ", connectivity " << o.connectivity
+                                             << ", frame " << o.frame);
     const ImageInfo info = read_image_info(o.in);
     std::ostringstream how;
     Mask3 mask;
@@ -99,9 +108,9 @@ int main(int argc, char** argv) {
                          info.stored_type == VoxelType::u16 || info.stored_type == VoxelType::i32;
     try {
       if (integer)
-        mask = threshold(read_image<std::int32_t>(o.in), o, how);
+        mask = threshold(read_input<std::int32_t>(o), o, how);
       else
-        mask = threshold(read_image<double>(o.in), o, how);
+        mask = threshold(read_input<double>(o), o, how);
     } catch (const InputError& e) {
       // Name the file for errors of the operation itself (the readers already name theirs).
       if (!e.file().empty()) throw;

@@ -14,6 +14,7 @@
 //   label-mesh heart.h5 heart_labelled.h5            (no image: surfaces from geometry)
 //   label-mesh heart.h5 heart_labelled.h5 --labels sample_data/static/labels.nii.gz
 //       --atlas sample_data/atlas/atlas_zones.nii.gz
+//   label-mesh heart.h5 heart_labelled.h5 --labels labels_4d.nii.gz --frame 19   (the ED frame)
 
 #include <CLI/CLI.hpp>
 
@@ -33,7 +34,13 @@ int main(int argc, char** argv) {
   p.fibres = false;
   app.add_option("MODEL", in, "Heart model (.h5)")->required();
   app.add_option("OUT", out, "Output heart model (.h5; an .xdmf is written beside it)")->required();
-  app.add_option("--labels", labels_path, "Label image the mesh was made from (cavity labels give the endocardia)");
+  app.add_option("--labels", labels_path,
+                 "Label image the mesh was made from (cavity labels give the endocardia; .nii, .nii.gz, .mhd, .mha, "
+                 ".h5 or DICOM folder)");
+  int frame = -1;
+  app.add_option("--frame", frame,
+                 "Frame of a 4D --labels image (0-based, the frame the mesh was made from; default: it must be 3D)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--lv-label", p.tags.lv_blood_label, "LV cavity label in --labels")->capture_default_str();
   app.add_option("--rv-label", p.tags.rv_blood_label, "RV cavity label in --labels")->capture_default_str();
   app.add_option("--base-angle", p.tags.base_angle_deg, "Max angle (degrees) between a base triangle's normal and the base direction")
@@ -51,10 +58,12 @@ int main(int argc, char** argv) {
     PROHEART_REQUIRE(p.aha.lv_wall_factor > 0, "", "--lv-wall-factor", "must be > 0");
     AtlasInput atlas;
     atlas.align.method = parse_align_method(align);
+    PROHEART_REQUIRE(frame < 0 || !labels_path.empty(), "", "--frame", "needs --labels (the frame is one of its frames)");
     require_not_an_input(out, {in, labels_path, atlas_path});
     HeartModel model = read_heart_model(in);
     Labels3 labels, zones;
-    if (!labels_path.empty()) labels = read_image<std::int32_t>(labels_path);
+    if (!labels_path.empty())
+      labels = frame >= 0 ? read_image_frame<std::int32_t>(labels_path, frame) : read_image<std::int32_t>(labels_path);
     if (!atlas_path.empty()) {
       zones = read_image<std::int32_t>(atlas_path);
       atlas.zones = &zones;
@@ -68,6 +77,7 @@ int main(int argc, char** argv) {
     model.metadata["anatomy"] = an.summary;
     model.metadata["label-mesh"] = {{"model", in},
                                     {"labels", labels_path},
+                                    {"labels_frame", frame},
                                     {"lv_label", p.tags.lv_blood_label},
                                     {"rv_label", p.tags.rv_blood_label},
                                     {"lv_wall_factor", p.aha.lv_wall_factor},

@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
   std::string model_path, seq_path, out_dir, params_path, model_name = "proactive";
   bool no_surfaces = false;
   app.add_option("model", model_path, "Heart model (.h5) placed at the sequence's frame 0 (ED)")->required();
-  app.add_option("sequence", seq_path, "4D sequence (.nii/.nii.gz with pixdim[4], or .h5 with times)")->required();
+  app.add_option("sequence", seq_path, "4D sequence (.nii/.nii.gz with pixdim[4], .h5 with times, or a DICOM folder: times from TriggerTime)")->required();
   app.add_option("-o,--out", out_dir, "Output folder (created)")->required();
   app.add_option("--model", model_name, "passive | proactive | model-only")->capture_default_str();
   app.add_option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");

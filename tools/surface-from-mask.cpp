@@ -5,6 +5,7 @@
 // Sample runs:
 //   surface-from-mask mask.nii.gz surface.vtp
 //   surface-from-mask image.nii.gz surface.ply --iso 120 --smooth 10 --decimate-faces 10000
+//   surface-from-mask cine_dicom/ blood.vtp --iso 300 --frame 19   (a DICOM folder, frame 19)
 //
 // Output format from the extension: .vtp, .ply, .obj or .stl. Exit 2 on bad input (unreadable
 // image, empty mask, impossible option).
@@ -28,8 +29,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Closed triangle surface of a mask or an iso-value of an image (marching cubes)"};
   std::string in, out;
   double iso = 0;
-  int smooth = 0, decimate_faces = 0;
-  app.add_option("IMAGE", in, "Mask or scalar image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
+  int smooth = 0, decimate_faces = 0, frame = -1;
+  app.add_option("IMAGE", in, "Mask or scalar 3D image (.nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder")->required();
+  app.add_option("--frame", frame, "Frame to read from a 4D image or DICOM folder (0-based; default: the image must be 3D)")->check(CLI::NonNegativeNumber);
   app.add_option("OUT", out, "Output surface (.vtp, .ply, .obj, .stl)")->required();
   auto* o_iso = app.add_option("--iso", iso, "Iso-value: surface of {value > iso} (default: nonzero voxels of a mask)");
   app.add_option("--smooth", smooth, "Taubin smoothing iterations (lambda|mu pairs; 0 = none)")->capture_default_str();
@@ -45,13 +47,13 @@ int main(int argc, char** argv) {
     require_not_an_input(out, {in});
     PROHEART_DEBUG("options: image " << in << ", out " << out << ", iso "
                                      << (o_iso->count() ? std::to_string(iso) : "mask") << ", smooth " << smooth
-                                     << ", decimate-faces " << decimate_faces);
+                                     << ", decimate-faces " << decimate_faces << ", frame " << frame);
     Stopwatch clock;
     TriMesh s;
     if (o_iso->count()) {
-      s = marching_cubes(read_image<float>(in), iso);
+      s = marching_cubes(frame >= 0 ? read_image_frame<float>(in, frame) : read_image<float>(in), iso);
     } else {
-      s = marching_cubes(read_image<std::uint8_t>(in));
+      s = marching_cubes(frame >= 0 ? read_image_frame<std::uint8_t>(in, frame) : read_image<std::uint8_t>(in));
     }
     PROHEART_REQUIRE(s.face_count() > 0, in, o_iso->count() ? "--iso" : "mask",
                      "the region is empty: no voxel " << (o_iso->count() ? "above the iso-value" : "is nonzero"));

@@ -108,12 +108,18 @@ std::vector<Eigen::Vector2d> read_contour_points(const fs::path& file) {
 std::vector<std::uint8_t> rasterise_polygon(const std::vector<Eigen::Vector2d>& polygon, int nx, int ny) {
   std::vector<std::uint8_t> out(static_cast<std::size_t>(std::max(nx, 0)) * static_cast<std::size_t>(std::max(ny, 0)), 0);
   const std::size_t n = polygon.size();
+  for (const auto& p : polygon)
+    PROHEART_REQUIRE(std::isfinite(p.x()) && std::isfinite(p.y()) && std::abs(p.x()) <= kMaxContourCoordinate &&
+                         std::abs(p.y()) <= kMaxContourCoordinate,
+                     "", "points",
+                     "point (" << p.x() << ", " << p.y() << ") is not finite or beyond " << kMaxContourCoordinate
+                               << " pixels");
   if (n < 3 || nx <= 0 || ny <= 0) return out;
   double ymin = polygon[0].y(), ymax = ymin;
   for (const auto& p : polygon) ymin = std::min(ymin, p.y()), ymax = std::max(ymax, p.y());
-  const int j0 = std::max(0, static_cast<int>(std::ceil(ymin))), j1 = std::min(ny - 1, static_cast<int>(std::floor(ymax)));
-  // (Coordinates beyond int range cannot reach here: read_sunnybrook_contours keeps points on the
-  // image; other callers get the rows and columns of the slice only.)
+  // Rows of the slice only (the bound above keeps the casts in int range).
+  const int j0 = static_cast<int>(std::max(0.0, std::ceil(ymin)));
+  const int j1 = static_cast<int>(std::min(ny - 1.0, std::floor(ymax)));
   std::vector<double> xs;
   for (int j = j0; j <= j1; ++j) {
     const double y = j;
@@ -133,8 +139,8 @@ std::vector<std::uint8_t> rasterise_polygon(const std::vector<Eigen::Vector2d>& 
     std::sort(xs.begin(), xs.end());
     // Even-odd spans between successive crossings, closed: x[2m] <= i <= x[2m+1].
     for (std::size_t m = 0; m + 1 < xs.size(); m += 2) {
-      const int i0 = std::max(0, static_cast<int>(std::ceil(xs[m])));
-      const int i1 = std::min(nx - 1, static_cast<int>(std::floor(xs[m + 1])));
+      const int i0 = static_cast<int>(std::max(0.0, std::ceil(xs[m])));
+      const int i1 = static_cast<int>(std::min(nx - 1.0, std::floor(xs[m + 1])));
       for (int i = i0; i <= i1; ++i) out[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * j] = 1;
     }
   }

@@ -84,8 +84,12 @@ std::vector<ExpertContour> read_sunnybrook_contours(const std::filesystem::path&
 std::vector<ExpertContour> read_sunnybrook_contours(const DicomSeriesInfo& series,
                                                     const std::filesystem::path& contour_folder);
 
+/// Coordinates rasterise_polygon accepts (pixels, in absolute value).
+inline constexpr double kMaxContourCoordinate = 1e9;
+
 /// The pixels of an nx x ny slice whose centres lie inside `polygon` (pixel frame and inside rule
-/// of the file comment): nx * ny bytes 0/1, x fastest.
+/// of the file comment): nx * ny bytes 0/1, x fastest. InputError (field "points") for a point
+/// that is not finite or beyond kMaxContourCoordinate.
 std::vector<std::uint8_t> rasterise_polygon(const std::vector<Eigen::Vector2d>& polygon, int nx, int ny);
 
 /// Label values of rasterise_contours.

@@ -1,10 +1,13 @@
 // The image-threshold and image-morphology tools: outputs read back (by our reader and by
 // nibabel) and checked against the library on the same input; bad options give exit 2 and no
-// output file.
+// output file. The tools that take a 3D image take one frame (--frame) of a 4D file or of a DICOM
+// folder (the real Sunnybrook case).
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 
@@ -12,6 +15,7 @@
 #include "image/image_io.h"
 #include "image/morphology.h"
 #include "image/threshold.h"
+#include "dicom_test_support.h"
 #include "test_support.h"
 
 namespace proheart {
@@ -198,6 +202,70 @@ TEST(ImageMorphologyTool, BadOptionsExitTwoWithoutOutput) {
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_FALSE(fs::exists(out)) << c.args;
   }
+}
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "' "; }
+
+TEST(ImageToolsFrame, OneFrameOfADicomFolderOr4dFile) {
+  const fs::path dicom = test::sunnybrook_case() / "dicom";
+  if (!fs::exists(dicom)) GTEST_SKIP() << "no Sunnybrook data at " << dicom;
+  const fs::path dir = test::temp_dir();
+  // image-threshold on frame 19 (ED) of the DICOM folder: the library on the same frame.
+  auto r = test::run_tool("image-threshold", quoted(dicom) + quoted(dir / "ed.nii.gz") + "--value 300 --frame 19");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Image3<std::int32_t> ed = read_image_frame<std::int32_t>(dicom, 19);
+  const Mask3 want = threshold_value(ed, 300);
+  const Mask3 got = read_image<std::uint8_t>(dir / "ed.nii.gz");
+  EXPECT_TRUE(got.geometry().same_grid(ed.geometry(), 1e-4));
+  EXPECT_EQ(got.voxels(), want.voxels());
+  EXPECT_GT(count_nonzero(got), 1000u);
+  // Without --frame a 4D input is refused, naming the option; a frame beyond the last too.
+  const fs::path out = dir / "out.nii.gz";
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {quoted(dicom) + quoted(out) + "--value 300", "--frame"},
+           {quoted(dicom) + quoted(out) + "--value 300 --frame 20", "frame 20 does not exist"},
+           {quoted(dicom) + quoted(out) + "--value 300 --frame -1", "frame"}}) {
+    r = test::run_tool("image-threshold", args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // image-morphology on frame 1 of a 3-frame 4D mask.
+  Sequence4 masks;
+  for (int f = 0; f < 3; ++f) {
+    const Mask3 m = threshold_value(test_image(), 60.0 + 40.0 * f);
+    Image3<float> fm = m.like<float>();
+    for (std::size_t v = 0; v < m.size(); ++v) fm[v] = m[v];
+    masks.frames.push_back(std::move(fm));
+    masks.times_ms.push_back(40.0 * f);
+  }
+  write_sequence(masks, dir / "masks.nii.gz");
+  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + quoted(dir / "closed.nii.gz") +
+                                             "--op close --radius 2 --frame 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // (The library on frame 1 as the tool reads it: NIfTI-1 keeps the affine in float32.)
+  const Mask3 frame1 = read_image_frame<std::uint8_t>(dir / "masks.nii.gz", 1);
+  EXPECT_EQ(frame1.voxels(), threshold_value(test_image(), 100.0).voxels());
+  EXPECT_EQ(read_image<std::uint8_t>(dir / "closed.nii.gz").voxels(),
+            morphology(frame1, MorphologyOp::close, 2.0).voxels());
+  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + quoted(out) + "--op close --radius 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("3 frames"), std::string::npos) << r.output;
+  // surface-from-mask on the DICOM folder's frame 19 gives the surface of that frame written
+  // alone (as .h5: float64 affine, so the vertices are the same to the last digit).
+  write_image(read_image_frame<float>(dicom, 19), dir / "ed.h5");
+  r = test::run_tool("surface-from-mask", quoted(dicom) + quoted(dir / "a.obj") + "--iso 300 --frame 19 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = test::run_tool("surface-from-mask", quoted(dir / "ed.h5") + quoted(dir / "b.obj") + "--iso 300 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream a(dir / "a.obj"), b(dir / "b.obj");
+  const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_GT(sa.size(), 10000u);
+  EXPECT_EQ(sa, sb);
+  // label-mesh: --frame picks a frame of --labels, so it needs --labels.
+  r = test::run_tool("label-mesh", quoted(dir / "m.h5") + quoted(dir / "n.h5") + "--frame 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--frame"), std::string::npos) << r.output;
 }
 
 }  // namespace
