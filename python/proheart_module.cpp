@@ -59,6 +59,7 @@
 #include "surface/decimate.h"
 #include "surface/marching_cubes.h"
 #include "surface/smoothing.h"
+#include "tetmesh/mesh_from_image.h"
 #include "tetmesh/quality.h"
 #include "tetmesh/tetrahedralize.h"
 #include "tetmesh/vtu_io.h"
@@ -617,13 +618,14 @@ TetCriteria criteria(double facet_angle_deg, double facet_size_mm, double facet_
 /// The meshing path of mesh-from-image (tools/mesh-from-image.cpp), stage by stage through the
 /// same library calls and with the same defaults: select -> closing -> largest 6-connected
 /// component -> marching cubes -> Taubin -> decimation -> Mesh_3 -> anatomy.
-py::dict mesh_from_image(const fs::path& image, const py::object& labels_obj, const py::object& threshold_obj,
+py::dict mesh_from_image_py(const fs::path& image, const py::object& labels_obj, const py::object& threshold_obj,
                          double closing_mm, bool keep_largest, int smooth, int decimate_faces, double facet_angle_deg,
                          double facet_size_mm, double facet_distance_mm, double cell_radius_edge_ratio,
                          double cell_size_mm, int seed, bool anatomy, bool fibres, const py::object& lv_label,
                          const py::object& rv_label, const py::object& alpha_endo_deg, const py::object& alpha_epi_deg,
                          const py::object& atlas_obj, const py::object& atlas_fibres_obj, const std::string& align,
-                         bool label_domain) {
+                         bool label_domain, const std::string& thick_slices, double thick_ratio,
+                         double slice_spacing_mm) {
   const std::string in = image.string();
   const bool by_labels = !labels_obj.is_none(), by_range = !threshold_obj.is_none();
   PROHEART_REQUIRE(by_labels != by_range, in, "labels/threshold",
@@ -680,9 +682,33 @@ py::dict mesh_from_image(const fs::path& image, const py::object& labels_obj, co
                   {"alpha_epi_deg", ap.ldrb.alpha_epi_deg},
                   {"atlas", atlas_path},
                   {"atlas_fibres", atlas_fibres_path},
-                  {"align", align}};
+                  {"align", align},
+                  {"thick_slices", thick_slices},
+                  {"thick_ratio", thick_ratio},
+                  {"slice_spacing_mm", slice_spacing_mm}};
   if (by_range) options["threshold"] = range;
   if (by_labels) options["labels"] = labels;
+  MeshFromImageParams mp;
+  mp.thick_slices = parse_thick_slice_mode(thick_slices, "thick_slices");
+  PROHEART_REQUIRE(thick_ratio > 0, in, "thick_ratio", "must be > 0, got " << thick_ratio);
+  PROHEART_REQUIRE(std::isfinite(slice_spacing_mm) && slice_spacing_mm >= 0, in, "slice_spacing_mm",
+                   "must be >= 0 mm (0 = the in-plane spacing), got " << slice_spacing_mm);
+  mp.threshold = by_range;
+  if (by_range) mp.lo = range[0], mp.hi = range[1];
+  mp.labels = labels;
+  mp.closing_mm = closing_mm;
+  mp.keep_largest = keep_largest;
+  mp.smooth = smooth;
+  mp.decimate_faces = decimate_faces;
+  mp.label_domain = label_domain;
+  mp.criteria = c;
+  mp.thick_ratio = thick_ratio;
+  mp.interpolation.slice_spacing_mm = slice_spacing_mm;
+  if (by_labels && anatomy && !labels.empty()) {
+    mp.interpolation.cavity_label = ap.tags.lv_blood_label;
+    mp.interpolation.wall_label = labels.front();
+  }
+  mp.source = in;
 
   HeartModel model;
   json quality;
@@ -701,48 +727,24 @@ py::dict mesh_from_image(const fs::path& image, const py::object& labels_obj, co
       atlas.vectors = &atlas_vectors;
       atlas.vectors_source = atlas_fibres_path;
     }
-    Mask3 mask;
-    Labels3 L;
-    if (by_range) {
-      mask = threshold_range(read_image<float>(in), range[0], range[1]);
-    } else {
-      L = read_image<std::int32_t>(in);
-      const std::set<int> keep(labels.begin(), labels.end());
-      mask = L.like<std::uint8_t>(0);
-      for (std::size_t i = 0; i < L.size(); ++i) mask[i] = keep.count(L[i]) ? 1 : 0;
+    Labels3 L0;
+    Image3<float> intensity;
+    if (by_range)
+      intensity = read_image<float>(in);
+    else
+      L0 = read_image<std::int32_t>(in);
+    const MeshFromImageResult mr = proheart::mesh_from_image(L0, intensity, mp);
+    const Labels3& L = mr.labels;  // the label image the mesh came from (interpolated thick slices)
+    if (mr.interpolated && mr.interpolation.base_slice >= 0) {
+      // A short-axis stack: the base is the basal slice's face (where the cavity is open), and
+      // the long axis runs from the base's centre to the apex (a round, dilated LV has no clear
+      // principal axis).
+      ap.tags.has_base_plane = true;
+      ap.tags.base_point_mm = mr.interpolation.base_point_mm;
+      ap.tags.base_normal = mr.interpolation.base_normal;
+      ap.axis_method = AxisMethod::base_apex;
     }
-    std::size_t voxels = count_nonzero(mask);
-    PROHEART_REQUIRE(voxels > 0, in, by_range ? "threshold" : "labels", "no voxel selected: the myocardium mask is empty");
-    if (closing_mm > 0) mask = closing(mask, closing_mm);
-    const Components comps = connected_components(mask, 6);
-    if (keep_largest && comps.count > 1) mask = keep_largest_component(mask, 6);
-    voxels = count_nonzero(mask);
-    surface = marching_cubes(mask);
-    const auto mc_faces = surface.face_count();
-    if (smooth > 0) {
-      TaubinParams tp;
-      tp.iterations = smooth;
-      taubin_smooth(surface, tp);
-    }
-    double hausdorff = 0, mean_distance = 0;
-    if (decimate_faces > 0) {
-      DecimateParams dp;
-      dp.target_faces = decimate_faces;
-      DecimateResult d = decimate(surface, dp);
-      surface = std::move(d.mesh);
-      hausdorff = d.hausdorff_mm;
-      mean_distance = d.mean_distance_mm;
-    }
-    TetMesh mesh;
-    if (label_domain) {
-      Labels3 myo = mask.like<std::int32_t>(0);
-      for (std::size_t i = 0; i < mask.size(); ++i) myo[i] = mask[i] ? 1 : 0;
-      mesh = tetrahedralize_labels(myo, {1}, c);
-    } else {
-      mesh = tetrahedralize_surface(surface, c);
-    }
-    const TetQuality q = tet_quality(mesh);
-    PROHEART_ASSERT(q.inverted == 0 && q.flat == 0, "meshing produced inverted or flat tets");
+    const TetMesh& mesh = mr.mesh;
     model.mesh = mesh;
     if (anatomy) {
       ap.fibres = fibres;
@@ -756,14 +758,8 @@ py::dict mesh_from_image(const fs::path& image, const py::object& labels_obj, co
     } else {
       model.surfaces["boundary"] = boundary_faces(mesh);
     }
-    quality = {{"quality", to_json(q)},
-               {"surface", {{"marching_cubes_faces", mc_faces},
-                            {"faces", surface.face_count()},
-                            {"decimation_hausdorff_mm", hausdorff},
-                            {"decimation_mean_distance_mm", mean_distance}}},
-               {"points", mesh.point_count()},
-               {"mask_voxels", voxels},
-               {"mask_components", comps.count}};
+    quality = mr.to_json();
+    surface = mr.surface;
     model.metadata["source_image"] = in;
     model.metadata["tool"] = "proheart.mesh_from_image (Python)";
     model.metadata["parameters"] = options;
@@ -931,15 +927,17 @@ PYBIND11_MODULE(proheart, m) {
       "{name: (S, M)}, static {name: (N,)}, metadata.");
 
   // Meshing.
-  m.def("mesh_from_image", &mesh_from_image, py::arg("image"), py::kw_only(), py::arg("labels") = py::none(),
+  m.def("mesh_from_image", &mesh_from_image_py, py::arg("image"), py::kw_only(), py::arg("labels") = py::none(),
         py::arg("threshold") = py::none(), py::arg("closing_mm") = 0.0, py::arg("keep_largest") = true,
         py::arg("smooth") = 0, py::arg("decimate_faces") = 8000, py::arg("facet_angle_deg") = 25.0,
         py::arg("facet_size_mm") = 3.0, py::arg("facet_distance_mm") = 0.5, py::arg("cell_radius_edge_ratio") = 3.0,
         py::arg("cell_size_mm") = 3.0, py::arg("seed") = 0, py::arg("anatomy") = true, py::arg("fibres") = true,
         py::arg("lv_label") = py::none(), py::arg("rv_label") = py::none(), py::arg("alpha_endo_deg") = py::none(),
         py::arg("alpha_epi_deg") = py::none(), py::arg("atlas") = py::none(), py::arg("atlas_fibres") = py::none(),
-        py::arg("align") = "rigid+scale", py::arg("label_domain") = false,
-        "The meshing path of mesh-from-image, same stages, options and defaults: image -> mask (labels=[...]\n"
+        py::arg("align") = "rigid+scale", py::arg("label_domain") = false, py::arg("thick_slices") = "auto",
+        py::arg("thick_ratio") = 2.0, py::arg("slice_spacing_mm") = 0.0,
+        "The meshing path of mesh-from-image (tetmesh/mesh_from_image.h), same stages, options and defaults:\n"
+        "image -> [thick slices: shape-based interpolation, thick_slices='auto'|'on'|'off'] -> mask (labels=[...]\n"
         "or threshold=(lo, hi)) -> closing -> largest 6-connected component -> marching cubes -> Taubin ->\n"
         "decimation -> CGAL Mesh_3 -> anatomy (surface tags, AHA, atlas zones, fibres). Returns a model dict\n"
         "(write it with write_heart_model); metadata['meshing'] holds quality.json's measures.");
