@@ -121,6 +121,7 @@ PhantomParams phantom_params_from_json(const nlohmann::json& j, const std::strin
   std::set<std::string> known;
   for (const auto& s : kScalars) known.insert(s.key);
   for (const auto& v : kVectors) known.insert(v.key);
+  known.insert("lv_only");
   for (auto it = j.begin(); it != j.end(); ++it) {
     PROHEART_REQUIRE(known.count(it.key()), source, it.key(),
                      "unknown phantom parameter (see phantom_params_to_json for the keys)");
@@ -143,6 +144,10 @@ PhantomParams phantom_params_from_json(const nlohmann::json& j, const std::strin
       (p.*f.member)[i] = v[i].get<double>();
     }
   }
+  if (j.contains("lv_only")) {
+    PROHEART_REQUIRE(j.at("lv_only").is_boolean(), source, "lv_only", "expected true or false, got " << j.at("lv_only").dump());
+    p.lv_only = j.at("lv_only").get<bool>();
+  }
   validate_phantom_params(p, source);
   return p;
 }
@@ -163,6 +168,7 @@ nlohmann::json phantom_params_to_json(const PhantomParams& p) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& s : kScalars) j[s.key] = p.*s.member;
   for (const auto& v : kVectors) j[v.key] = p.*v.member;
+  j["lv_only"] = p.lv_only;
   return j;
 }
 
@@ -206,6 +212,7 @@ void validate_phantom_params(const PhantomParams& p, const std::string& src) {
   PROHEART_REQUIRE(rv.norm() > 1e-9 && rv.normalized().cross(ax.normalized()).norm() > 1e-3, src,
                    "rv_direction", "must be a non-zero vector not parallel to long_axis");
   const double C = c + p.lv_apex_wall_mm;
+  if (p.lv_only) return;  // the RV's shape checks do not apply
   PROHEART_REQUIRE(p.rv_center_z_mm + p.rv_half_length_mm > h, src, "rv_half_length_mm",
                    "the RV must reach the base plane (rv_center_z_mm + rv_half_length_mm > base_height_mm)");
   PROHEART_REQUIRE(p.rv_center_z_mm - p.rv_half_length_mm - p.rv_wall_mm > -C, src,
@@ -266,6 +273,12 @@ Phantom::Phantom(const PhantomParams& params, const std::string& source, bool pr
   c0_ = vec(p_.center_mm);
   if (probe_only) return;
   v_lv0_ = truncated_spheroid_volume_ml(a_, c_, h_);
+  if (p_.lv_only) {
+    z_rv_bottom_ = h_;
+    v_rv0_ = 0;
+    v_myo_ = truncated_spheroid_volume_ml(A_, C_, h_) - v_lv0_;
+    return;
+  }
   // Bottom of the crescent: the lowest z with a cavity on theta = 0 (bisection).
   {
     double lo = p_.rv_center_z_mm - p_.rv_half_length_mm, hi = h_;
@@ -367,6 +380,10 @@ RayIntervals Phantom::ray_cs(double cs, double sn, double z, bool with_outer) co
   r.q_lv_endo = a_ * a_ * std::max(0.0, 1 - z * z / (c_ * c_));
   r.q_lv_epi = A_ * A_ * std::max(0.0, 1 - z * z / (C_ * C_));
   double q0, q1;
+  if (p_.lv_only) {
+    r.q_rv_in = r.q_rv_out = r.q_outer = r.q_lv_epi;
+    return r;
+  }
   if (ray_ellipsoid(cs, sn, z, p_.rv_radius_x_mm, p_.rv_radius_y_mm, p_.rv_half_length_mm, q0, q1)) {
     r.q_rv_in = std::max(r.q_lv_epi, q0);
     r.q_rv_out = q1;
@@ -482,6 +499,7 @@ std::int32_t Phantom::label_ed_local(const Vec3& X, bool* rv_wall) const {
   const double q = X.x() * X.x() + X.y() * X.y();
   if (q / (a_ * a_) + z * z / (c_ * c_) <= 1) return kPhantomLVBlood;
   if (q / (A_ * A_) + z * z / (C_ * C_) <= 1) return kPhantomMyocardium;
+  if (p_.lv_only) return kPhantomBackground;
   auto inside = [&](double t) {
     const double dx = (X.x() - p_.rv_center_x_mm) / (p_.rv_radius_x_mm + t);
     const double dy = X.y() / (p_.rv_radius_y_mm + t);

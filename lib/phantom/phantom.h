@@ -97,6 +97,12 @@ struct PhantomParams {
   double strain_ramp_mm = 20;         ///< length of the ramp from cap strain to -long_strain (> 0)
   double apex_rotation_deg = 10;      ///< rotation at the epicardial apex at ES, CCW seen from apex
   double base_rotation_deg = -3;      ///< rotation at the base plane at ES (negative = clockwise)
+  // --- variant ---
+  /// An LV alone (as short-axis cine contours outline it): no RV cavity, no RV free wall; the
+  /// myocardium is the LV wall, the epicardium the LV epi spheroid, rv volumes are 0 and the RV
+  /// parameters are ignored (rv_direction still orients the local frame). The LV's motion is
+  /// the biventricular phantom's, unchanged.
+  bool lv_only = false;
 };
 
 /// Parses parameters from JSON: missing keys keep their defaults; an unknown key, a wrong type or
@@ -183,7 +189,7 @@ class Phantom {
   double lv_edv_ml() const { return v_lv0_; }
   double rv_edv_ml() const { return v_rv0_; }
   double lv_ef() const { return p_.lv_ef; }
-  double rv_ef() const { return p_.rv_ef; }
+  double rv_ef() const { return p_.lv_only ? 0.0 : p_.rv_ef; }
   /// Myocardial volume (LV + RV walls, constant in time: the motion conserves it exactly).
   double myocardium_volume_ml() const { return v_myo_; }
   /// Closed-form volume (mL) of the LV endo spheroid cut at the base plane at ED.

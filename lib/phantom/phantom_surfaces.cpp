@@ -84,7 +84,8 @@ PhantomSurfaces phantom_surfaces(const Phantom& ph, double t, const PhantomMeshP
   const double edge = mp.edge_mm;
 
   // Angles shared by every full-turn grid: uniform, plus the RV cavity tips at the base plane.
-  const double w_top = ph.rv_half_angle(h);
+  const bool with_rv = !p.lv_only;
+  const double w_top = with_rv ? ph.rv_half_angle(h) : 0.0;
   double r_max = A;
   for (int k = 0; k < 64; ++k) r_max = std::max(r_max, std::sqrt(ph.ray(2 * kPi * k / 64, h).q_outer));
   const int n_uni = std::max(48, static_cast<int>(std::ceil(2 * kPi * r_max / edge)));
@@ -92,19 +93,21 @@ PhantomSurfaces phantom_surfaces(const Phantom& ph, double t, const PhantomMeshP
   std::vector<double> Th;
   for (int k = 0; k < n_uni; ++k) {
     const double th = -kPi + dth * k;
-    if (std::abs(std::abs(th) - w_top) < 0.3 * dth) continue;  // no sliver beside a tip
+    if (with_rv && std::abs(std::abs(th) - w_top) < 0.3 * dth) continue;  // no sliver beside a tip
     Th.push_back(th);
   }
-  Th.push_back(-w_top);
-  Th.push_back(w_top);
+  if (with_rv) {
+    Th.push_back(-w_top);
+    Th.push_back(w_top);
+  }
   std::sort(Th.begin(), Th.end());
   const int M = static_cast<int>(Th.size());
   int tip_lo = -1, tip_hi = -1;
-  for (int k = 0; k < M; ++k) {
+  for (int k = 0; with_rv && k < M; ++k) {
     if (Th[k] == -w_top) tip_lo = k;
     if (Th[k] == w_top) tip_hi = k;
   }
-  PROHEART_ASSERT(tip_lo >= 0 && tip_hi > tip_lo + 1, "RV crescent too narrow at the base");
+  PROHEART_ASSERT(!with_rv || (tip_lo >= 0 && tip_hi > tip_lo + 1), "RV crescent too narrow at the base");
 
   PhantomSurfaces out;
   // ---- LV endocardium: pole at (0, 0, -c); rows up to the base plane. Built cavity-outward.
@@ -156,7 +159,7 @@ PhantomSurfaces phantom_surfaces(const Phantom& ph, double t, const PhantomMeshP
   // Built cavity-outward.
   const int P = tip_hi - tip_lo + 1;  // angles per row, tips included
   std::vector<int> rv_inner_top(P), rv_outer_top(P);
-  {
+  if (with_rv) {
     Builder b;
     const double zb = ph.rv_bottom_z();
     const double L = h - zb;

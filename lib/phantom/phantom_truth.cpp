@@ -113,12 +113,13 @@ nlohmann::json write_phantom_surfaces(const Phantom& ph, double t, const std::fi
     write_obj(m, dir / fname);
     files[name] = fname;
   };
+  const bool with_rv = !ph.params().lv_only;
   put("lv_endo", s.lv_endo);
-  put("rv_endo", s.rv_endo);
+  if (with_rv) put("rv_endo", s.rv_endo);
   put("epi", s.epi);
   put("base", s.base);
   put("lv_cavity", phantom_cavity_surface(s, false));
-  put("rv_cavity", phantom_cavity_surface(s, true));
+  if (with_rv) put("rv_cavity", phantom_cavity_surface(s, true));
   return files;
 }
 

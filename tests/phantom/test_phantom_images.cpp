@@ -84,6 +84,41 @@ TEST(PhantomSurfaces, ClosedOutwardAndVolumes) {
   EXPECT_GT(e1 / e2, 3.0);
 }
 
+// The LV-only variant (issue 12: an LV as short-axis contours outline it): no RV label, the
+// myocardium is the LV wall alone (the shell between the two truncated spheroids), its
+// surfaces are closed without an RV and enclose the analytic volumes, and the LV moves as in the
+// biventricular phantom.
+TEST(PhantomSurfaces, LvOnlyIsTheLvWallAlone) {
+  PhantomParams p = oblique_params();
+  p.lv_only = true;
+  const Phantom ph(p), bi(oblique_params());
+  const double a = p.lv_endo_radius_mm, c = p.lv_endo_half_length_mm, h = p.base_height_mm;
+  const double shell = Phantom::truncated_spheroid_volume_ml(a + p.lv_wall_mm, c + p.lv_apex_wall_mm, h) -
+                       Phantom::truncated_spheroid_volume_ml(a, c, h);
+  EXPECT_NEAR(ph.myocardium_volume_ml(), shell, 1e-12 * shell);
+  EXPECT_EQ(ph.rv_edv_ml(), 0.0);
+  EXPECT_EQ(ph.rv_ef(), 0.0);
+  for (double t : {0.0, ph.es_time_ms(), 650.0}) {
+    EXPECT_DOUBLE_EQ(ph.lv_volume_ml(t), bi.lv_volume_ml(t));
+    const PhantomSurfaces s = phantom_surfaces(ph, t, {1.0});
+    EXPECT_EQ(s.rv_endo.F.rows(), 0);
+    std::string why;
+    const TriMesh lv = phantom_cavity_surface(s, false), myo = phantom_myocardium_surface(s);
+    ASSERT_TRUE(closed_and_consistent(lv, &why)) << "LV cavity: " << why;
+    ASSERT_TRUE(closed_and_consistent(myo, &why)) << "myocardium: " << why;
+    EXPECT_NEAR(signed_volume_ml(lv), ph.lv_volume_ml(t), 5e-3 * ph.lv_volume_ml(t));
+    EXPECT_NEAR(signed_volume_ml(myo), ph.myocardium_volume_ml(), 5e-3 * ph.myocardium_volume_ml());
+  }
+  // The rendered labels: no RV blood, and the voxel volumes converge on the analytic ones.
+  const Labels3 L = render_phantom_labels(ph, phantom_default_geometry(ph, Vec3::Constant(1.0), 4), 0);
+  std::size_t n[4] = {0, 0, 0, 0};
+  for (std::size_t i = 0; i < L.size(); ++i) ++n[L[i]];
+  EXPECT_EQ(n[kPhantomRVBlood], 0u);
+  const double voxel_ml = std::abs(L.geometry().affine.block<3, 3>(0, 0).determinant()) / 1000;
+  EXPECT_NEAR(n[kPhantomLVBlood] * voxel_ml, ph.lv_edv_ml(), 0.01 * ph.lv_edv_ml());
+  EXPECT_NEAR(n[kPhantomMyocardium] * voxel_ml, ph.myocardium_volume_ml(), 0.01 * ph.myocardium_volume_ml());
+}
+
 // Vertices lie on the exact boundary: just inside and just outside along the vertex's
 // neighbourhood the labels differ.
 TEST(PhantomSurfaces, VerticesOnTheBoundary) {
