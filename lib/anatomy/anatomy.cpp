@@ -17,6 +17,7 @@ nlohmann::json to_json(const LvAxes& a) {
                       {"inertia_ratio", a.inertia_ratio},
                       {"has_rv", a.has_rv},
                       {"rv_direction", vec(a.rv_direction)},
+                      {"septum", a.has_rv ? "rv_endo" : "prior (patient right + anterior, RAS world)"},
                       {"anterior", vec(a.anterior)}};
   if (a.has_insertions) {
     j["anterior_insertion_mm"] = vec(a.anterior_insertion);
@@ -100,6 +101,9 @@ Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyP
   if (!p.fibres) used.vectors = nullptr;  // no fibres asked: the atlas gives zones only
   apply_atlas(mesh, used, an, p.ldrb);
   PROHEART_INFO("anatomy: " << surf.dump() << ", LV length " << an.axes.length_mm << " mm");
+  if (!an.axes.has_rv)
+    PROHEART_WARN("no RV endocardium (an LV-only model): the septum, which orients the AHA segments and the "
+                  "early-activation sites, is taken as the patient's right + anterior of the image's world frame");
   return an;
 }
 

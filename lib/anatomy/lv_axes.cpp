@@ -157,14 +157,19 @@ LvAxes compute_lv_axes(const Points& P, const SurfaceMap& surfaces, AxisMethod m
   ax.length_mm = ax.axial(ax.apex_epi);
   ax.endo_length_mm = ax.axial(ax.apex_endo);
 
-  // Any unit vector perpendicular to the axis, until the RV says which way the septum is.
-  ax.rv_direction = ax.axis.unitOrthogonal();
+  // The anatomical prior (an LV-only model), until the RV says which way the septum is.
+  {
+    const Vec3 perp = kSeptumPriorRas - kSeptumPriorRas.dot(ax.axis) * ax.axis;
+    ax.rv_direction = perp.norm() > 0.1 ? Vec3(perp.normalized()) : ax.axis.unitOrthogonal();
+    ax.septum_from_prior = true;
+  }
   const auto rv_it = surfaces.find("rv_endo");
   if (rv_it != surfaces.end() && rv_it->second.rows() > 0) {
     const Vec3 d = area_centroid(P, rv_it->second) - ax.base_center;
     const Vec3 perp = d - d.dot(ax.axis) * ax.axis;
     if (perp.norm() > 1e-9) {
       ax.has_rv = true;
+      ax.septum_from_prior = false;
       ax.rv_direction = perp.normalized();
     }
   }

@@ -14,8 +14,12 @@ struct LvAxes {
   double length_mm = 0;             ///< base_center to apex_epi along the axis (mm)
   double endo_length_mm = 0;        ///< base_center to apex_endo along the axis (mm)
   bool has_rv = false;
-  /// Unit vector perpendicular to the axis, from the axis toward the RV (septum side).
+  /// Unit vector perpendicular to the axis, from the axis toward the RV (septum side): toward
+  /// the RV cavity's centroid when the model has an "rv_endo", else the anatomical prior
+  /// kSeptumPriorRas made perpendicular to the axis (septum_from_prior).
   Vec3 rv_direction = Vec3::UnitX();
+  /// True when rv_direction comes from kSeptumPriorRas (an LV-only model), not from an RV.
+  bool septum_from_prior = false;
   /// Unit anterior direction perpendicular to the axis: rv_direction x axis (a normal heart,
   /// seen from the apex with anterior up, has the RV on the left).
   Vec3 anterior = Vec3::UnitY();
@@ -37,12 +41,23 @@ struct LvAxes {
   double radial(const Vec3& p) const { return ((p - base_center) - axial(p) * axis).norm(); }
 };
 
+/// Where the septum lies when a model has no RV (an LV-only model, e.g. from short-axis cine
+/// contours that outline the LV alone): the RV sits to the patient's right of the LV and in
+/// front of it, so the direction from the LV axis to the septum is taken as Right + Anterior in
+/// the NIfTI world frame (RAS+, image_io.h), made perpendicular to the long axis. It holds for a
+/// model in scanner coordinates of a heart in its usual position (checked on the Sunnybrook
+/// cine, whose RV lies along it within ~20 degrees); a model in another frame (a phantom's local
+/// frame, a flipped image) gets a septum as wrong as its frame, which the anatomy summary
+/// reports ("septum": "prior").
+inline const Vec3 kSeptumPriorRas = Vec3(1, 1, 0).normalized();
+
 enum class AxisMethod {
   inertia,    ///< principal axis of the LV endocardium's area distribution (as the seed)
   base_apex,  ///< from the base centre to the endocardial apex
 };
 
-/// Computes the axes from the tagged surfaces (needs "lv_endo"; "epi", "rv_endo" refine them).
+/// Computes the axes from the tagged surfaces (needs "lv_endo"; "epi", "rv_endo" refine them;
+/// without "rv_endo" the septum is the prior kSeptumPriorRas).
 /// Throws InputError (field "lv_endo") if there is no LV endocardium.
 LvAxes compute_lv_axes(const Points& points, const SurfaceMap& surfaces,
                        AxisMethod method = AxisMethod::inertia);

@@ -57,14 +57,20 @@ std::vector<int> surface_nodes(const std::map<std::string, Triangles>& s, const 
   return {ids.begin(), ids.end()};
 }
 
+bool has_surface(const std::map<std::string, Triangles>& s, const std::string& name) {
+  const auto it = s.find(name);
+  return it != s.end() && it->second.rows() > 0;
+}
+
 }  // namespace
 
 std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces, const LvAxes& ax,
                                          const DurrerSiteParams& p, const std::string& source) {
   const Points& P = mesh.points;
   const auto lv = surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
-  const auto rv = surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
-  PROHEART_REQUIRE(ax.has_rv, source, "surfaces/rv_endo",
+  const bool lv_only = !has_surface(surfaces, "rv_endo");
+  const auto rv = lv_only ? std::vector<int>{} : surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
+  PROHEART_REQUIRE(lv_only || ax.has_rv, source, "surfaces/rv_endo",
                    "the LV axes have no RV direction: cannot tell the septum");
   const double len = ax.endo_length_mm;
   PROHEART_REQUIRE(len > 0, source, "surfaces/lv_endo", "degenerate LV (no long axis)");
@@ -102,17 +108,18 @@ std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& 
     s.stimulus.amplitude = p.amplitude;
     return s;
   };
-  return {place(lv, 0, 0.5, "lv_septal", "lv", p.lv_onset_ms),
-          place(lv, 45, 0.65, "lv_anterior_paraseptal", "lv", p.lv_onset_ms),
-          place(lv, -45, 0.35, "lv_posterior_paraseptal", "lv", p.lv_onset_ms),
-          place(rv, 60, 0.5, "rv_anterior", "rv", p.rv_onset_ms)};
+  std::vector<ActivationSite> sites = {place(lv, 0, 0.5, "lv_septal", "lv", p.lv_onset_ms),
+                                       place(lv, 45, 0.65, "lv_anterior_paraseptal", "lv", p.lv_onset_ms),
+                                       place(lv, -45, 0.35, "lv_posterior_paraseptal", "lv", p.lv_onset_ms)};
+  if (!lv_only) sites.push_back(place(rv, 60, 0.5, "rv_anterior", "rv", p.rv_onset_ms));
+  return sites;
 }
 
 std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,
                                          const DurrerSiteParams& p, const std::string& source) {
   // Name the model's missing surface before the axes do (they know no file name).
   surface_nodes(surfaces, "lv_endo", mesh.point_count(), source);
-  surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
+  if (has_surface(surfaces, "rv_endo")) surface_nodes(surfaces, "rv_endo", mesh.point_count(), source);
   return durrer_sites(mesh, surfaces, compute_lv_axes(mesh.points, surfaces), p, source);
 }
 

@@ -56,8 +56,10 @@ struct DurrerSiteParams {
 ///    "rv_anterior" (on rv_endo at theta +60 deg, h 0.5: near the anterior papillary muscle).
 /// Each centre is the endocardial node nearest the target (height and angle); the site's nodes
 /// are that surface's nodes within radius_mm, or its min_nodes nearest if those are fewer.
-/// Throws InputError (field "surfaces/lv_endo" or "surfaces/rv_endo") if a surface is missing
-/// or the axes have no RV direction.
+/// An LV-only model (no "rv_endo" surface, e.g. from short-axis contours of the LV alone) gets
+/// the three LV sites, the septum from the axes' anatomical prior (lv_axes.h, kSeptumPriorRas).
+/// Throws InputError (field "surfaces/lv_endo" or "surfaces/rv_endo") if lv_endo is missing,
+/// or if the model has an rv_endo but the axes have no RV direction.
 std::vector<ActivationSite> durrer_sites(const TetMesh& mesh, const SurfaceMap& surfaces,
                                          const LvAxes& axes, const DurrerSiteParams& params = {},
                                          const std::string& source = "model");

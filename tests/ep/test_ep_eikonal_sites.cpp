@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -245,13 +247,25 @@ TEST(DurrerSites, PlacedFromAnatomy) {
         }
       }
   }
+  // An LV-only model (no rv_endo): the three LV sites, on the LV endocardium.
   auto no_rv = v.surfaces;
   no_rv.erase("rv_endo");
+  const auto lv_only = durrer_sites(v.mesh, no_rv, {}, "heart.h5");
+  ASSERT_EQ(lv_only.size(), 3u);
+  const auto& lv_tris = v.surfaces.at("lv_endo");
+  std::set<int> lv_nodes(lv_tris.data(), lv_tris.data() + lv_tris.size());
+  for (const auto& s : lv_only) {
+    EXPECT_EQ(s.side, "lv");
+    for (int i : s.stimulus.nodes) EXPECT_TRUE(lv_nodes.count(i)) << s.stimulus.name;
+  }
+  // Without the LV endocardium there is nothing to place them on.
+  auto no_lv = v.surfaces;
+  no_lv.erase("lv_endo");
   try {
-    durrer_sites(v.mesh, no_rv, {}, "heart.h5");
+    durrer_sites(v.mesh, no_lv, {}, "heart.h5");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "surfaces/rv_endo");
+    EXPECT_EQ(e.field(), "surfaces/lv_endo");
     EXPECT_EQ(e.file(), "heart.h5");
   }
 }
