@@ -3,7 +3,8 @@
 // frame or its label) is moved through the sequence by image forces and, in the pro-active
 // model, by its own electromechanical contraction (lib/segmentation/segment.h).
 //
-//   1. read the model (.h5) and the sequence (4D NIfTI: frame times from pixdim[4]; or .h5)
+//   1. read the model (.h5) and the sequence (4D NIfTI: frame times from pixdim[4]; .h5; or a
+//      DICOM cine folder); with --ed-frame K the cycle is turned to start at frame K (its ED)
 //   2. read the parameters (--params JSON: image forces per region, dt, sigma0, ...); frame
 //      times from the sequence or --frame-interval-ms
 //   3. segment: passive | proactive | model-only, a progress line on stderr
@@ -23,6 +24,7 @@
 //   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg2 --params regions.json
 //       with regions.json = {"stiffness_kPa_per_mm": 20, "regions": {"rv_endo": {"enabled": false}}}
 //   heart-report /tmp/m/heart.h5 /tmp/seg/series.h5 -o /tmp/seg/report --truth /tmp/cine/truth.json
+//   segment-sequence lv.h5 SCD0000301_4d.nii.gz -o /tmp/sb --ed-frame 19   (Sunnybrook: ED is the last phase)
 //
 // Exit status: 0 done, 2 bad input (named file and field), 3 numerical failure.
 
@@ -37,6 +39,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "image/cine.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
@@ -87,8 +90,10 @@ int main(int argc, char** argv) {
                "segment-sequence"};
   std::string model_path, seq_path, out_dir, params_path, model_name = "proactive";
   bool no_surfaces = false;
-  app.add_option("model", model_path, "Heart model (.h5) placed at the sequence's frame 0 (ED)")->required();
-  app.add_option("sequence", seq_path, "4D sequence (.nii/.nii.gz with pixdim[4], .h5 with times, or a DICOM folder: times from TriggerTime)")->required();
+  app.add_option("model", model_path, "Heart model (.h5) placed at the sequence's ED frame (--ed-frame)")->required();
+  app.add_option("sequence", seq_path,
+                 "4D sequence (.nii/.nii.gz with pixdim[4], .h5 with times, or a DICOM cine folder: times from TriggerTime)")
+      ->required();
   app.add_option("-o,--out", out_dir, "Output folder (created)")->required();
   app.add_option("--model", model_name, "passive | proactive | model-only")->capture_default_str();
   app.add_option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");
@@ -96,6 +101,14 @@ int main(int argc, char** argv) {
   double frame_interval_ms = 0;
   app.add_option("--frame-interval-ms", frame_interval_ms,
                  "Frame k at k * this (ms), instead of the sequence's own times (a NIfTI without pixdim[4])");
+
+  int ed_frame = 0;
+  double period_ms = 0;
+  app.add_option("--ed-frame", ed_frame,
+                 "Frame (0-based) of end-diastole, where the model is placed: the cycle is turned to start there")
+      ->capture_default_str();
+  app.add_option("--period-ms", period_ms,
+                 "Cycle period (ms) for --ed-frame (default: the last frame time + the median frame interval)");
 
   return tool_main(app, argc, argv, [&] {
     // 1-2. Inputs, parameters and outputs checked before any work.
@@ -119,6 +132,17 @@ int main(int argc, char** argv) {
                        "must be > 0 ms, got " << frame_interval_ms);
       for (std::size_t k = 0; k < seq.times_ms.size(); ++k) seq.times_ms[k] = static_cast<double>(k) * frame_interval_ms;
     }
+    std::vector<int> source_frames(seq.size());
+    for (std::size_t k = 0; k < seq.size(); ++k) source_frames[k] = static_cast<int>(k);
+    if (ed_frame != 0 || period_ms != 0) {
+      PROHEART_REQUIRE(period_ms == 0 || (std::isfinite(period_ms) && period_ms > 0), "", "--period-ms",
+                       "must be > 0 ms, got " << period_ms);
+      PROHEART_REQUIRE(ed_frame >= 0 && ed_frame < static_cast<int>(seq.size()), "", "--ed-frame",
+                       "frame " << ed_frame << " is outside the sequence's " << seq.size() << " frames (0-based)");
+      if (period_ms == 0) period_ms = cine_period_ms(seq.times_ms);
+      seq = start_cycle_at(seq, ed_frame, period_ms, &source_frames, seq_path);
+      PROHEART_INFO("the cycle starts at frame " << ed_frame << " (period " << period_ms << " ms)");
+    }
     PROHEART_INFO("read " << model_path << ": " << model.mesh.point_count() << " nodes, " << model.mesh.tet_count()
                           << " tets; " << seq_path << ": " << seq.size() << " frames");
 
@@ -140,16 +164,23 @@ int main(int argc, char** argv) {
     summary["params_file"] = params_path;
     summary["params"] = params_json;
     summary["frame_times_source"] = frame_interval_ms > 0 ? "--frame-interval-ms" : "the sequence (pixdim[4] or .h5 times)";
-    for (const auto& f : R.frames)
+    summary["ed_frame"] = ed_frame;
+    if (period_ms > 0) summary["period_ms"] = period_ms;
+    summary["source_frames"] = source_frames;
+    for (std::size_t k = 0; k < R.frames.size(); ++k) {
+      const auto& f = R.frames[k];
       summary["frames_record"].push_back({{"time_ms", f.time_ms},
+                                          {"source_frame", source_frames[k]},
                                           {"lv_volume_ml", f.lv_volume_ml},
                                           {"rv_volume_ml", f.rv_volume_ml},
                                           {"wall_ms", f.wall_ms}});
+    }
     {
       nlohmann::json meta = {{"tool", "segment-sequence"},
                              {"model", model_path},
                              {"sequence", seq_path},
                              {"units", {{"time", "ms"}, {"displacement", "mm"}}},
+                             {"source_frames", source_frames},
                              {"segmentation", R.summary}};
       TimeSeriesWriter w(series_h5, model.mesh, meta);
       for (const auto& f : R.frames) {
