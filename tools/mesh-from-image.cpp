@@ -1,5 +1,5 @@
 // mesh-from-image: the whole meshing path of the seed, from a 3D image to the heart model.
-//   1. read the image (NIfTI, MetaImage, HDF5)
+//   1. read the image (NIfTI, MetaImage, HDF5, DICOM folder; --frame F: one frame of a 4D one)
 //   2. thick slices (slice spacing > 2x the in-plane spacing, or --thick-slices on): shape-based
 //      interpolation onto ~isotropic voxels (--slice-spacing), the LV cavity closed at the apex
 //      when the stack stops before it (image/shape_interpolation.h); then select the myocardium:
@@ -97,6 +97,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--label-domain", label_domain,
                "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
+  int frame = -1;
+  app.add_option("--frame", frame,
+                 "Frame (0-based) of a 4D image or DICOM cine folder to mesh (default: the image must be 3D)");
   std::string thick = "auto";
   double thick_ratio = 2.0, slice_spacing = 0;
   app.add_option("--thick-slices", thick,
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
     MeshFromImageParams mp;
     mp.thick_slices = parse_thick_slice_mode(thick, "--thick-slices");
     PROHEART_REQUIRE(thick_ratio > 0, "", "--thick-ratio", "must be > 0, got " << thick_ratio);
+    PROHEART_REQUIRE(frame >= -1, "", "--frame", "must be >= 0 (a frame of a 4D image), got " << frame);
     PROHEART_REQUIRE(std::isfinite(slice_spacing) && slice_spacing >= 0, "", "--slice-spacing",
                      "must be >= 0 mm (0 = the in-plane spacing), got " << slice_spacing);
     for (auto [opt, v] : {std::pair{"--alpha-endo", ap.ldrb.alpha_endo_deg}, {"--alpha-epi", ap.ldrb.alpha_epi_deg}})
@@ -175,6 +179,7 @@ int main(int argc, char** argv) {
                               {"atlas", atlas_path},
                               {"atlas_fibres", atlas_fibres_path},
                               {"align", align},
+                              {"frame", frame},
                               {"thick_slices", thick},
                               {"thick_ratio", thick_ratio},
                               {"slice_spacing_mm", slice_spacing}};
@@ -220,9 +225,9 @@ int main(int argc, char** argv) {
     Labels3 L0;
     Image3<float> intensity;
     if (mp.threshold)
-      intensity = read_image<float>(in);
+      intensity = frame >= 0 ? read_image_frame<float>(in, frame) : read_image<float>(in);
     else
-      L0 = read_image<std::int32_t>(in);
+      L0 = frame >= 0 ? read_image_frame<std::int32_t>(in, frame) : read_image<std::int32_t>(in);
     std::size_t stage_no = 0;
     const MeshFromImageResult mr = mesh_from_image(L0, intensity, mp, [&](const char* key) { stage(key, ++stage_no); });
     L0 = Labels3();

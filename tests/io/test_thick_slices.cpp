@@ -185,8 +185,13 @@ TEST(MeshFromImageThick, StaircaseIsReportedAndBadThickSliceOptionsExitTwo) {
   r = test::run_tool("mesh-from-image", in + "--thick-ratio 0 --out " + q(dir / "a"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir / "a" / "heart.h5"));
+  // --frame: frame 0 of a 3D image is the image; another frame is an InputError naming it.
+  r = test::run_tool("mesh-from-image", in + "--frame 3 --out " + q(dir / "a"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("frame"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "a" / "heart.h5"));
   // Forced off on a thick stack: the record says so.
-  r = test::run_tool("mesh-from-image", in + "--thick-slices off --decimate-faces 4000 --out " + q(dir / "b") + " -q");
+  r = test::run_tool("mesh-from-image", in + "--frame 0 --thick-slices off --decimate-faces 4000 --out " + q(dir / "b") + " -q");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_FALSE(quality_of(dir / "b")["thick_slices"]["interpolated"].get<bool>());
 }
