@@ -12,12 +12,17 @@
 // report.json (all measures with units and conventions), volumes/rotation/radial/thickness/
 // strain .csv, the matching .png plots, aha_segments.csv and bullseye_<quantity>.png (with AHA
 // labels) and report.html. With --truth (make-phantom's
-// truth.json) the errors are printed beside the values and stored in report.json.
+// truth.json) the errors are printed beside the values and stored in report.json. With
+// --contours (expert contours, Sunnybrook text files) and --dicom (the cine series they were
+// drawn on, also the images of the overlays): the model's contour distance to the experts' on
+// every contoured slice and phase, the LV volumes beside the experts' slice summation
+// (contours.json, contours.csv, an HTML section) and overlays contours_slice_KK.png.
 //
 // Sample runs:
 //   heart-report heart.h5 motion.h5 --out report
 //   heart-report heart.h5 motion.h5 --out report --truth phantom/truth.json
 //   heart-report heart.h5 motion.h5 --out report --levels 0.25 0.75 --twist-surface lv_endo
+//   heart-report lv.h5 seg/series.h5 --out report --dicom SCD0000301/dicom --contours SCD0000301/contours
 //
 // Exit status: 0 done, 2 bad input (node counts differ, no lv_endo, a single frame, ...).
 
@@ -33,6 +38,9 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "image/contours.h"
+#include "image/image_io.h"
+#include "io/contour_report.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
 #include "io/time_series.h"
@@ -69,6 +77,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-strain", no_strain, "Skip the strain");
   app.add_flag("--no-thickness", no_thickness, "Skip the wall thickness");
+  std::string dicom_dir, contours_dir;
+  auto* o_dicom = app.add_option("--dicom", dicom_dir, "DICOM cine folder the --contours were drawn on (and the overlays' images)");
+  auto* o_contours = app.add_option("--contours", contours_dir, "Expert contours (Sunnybrook text files, searched recursively)");
+  o_contours->needs(o_dicom);
+  o_dicom->needs(o_contours);
 
   return tool_main(app, argc, argv, [&] {
     // 1. Effective options.
@@ -76,7 +89,8 @@ int main(int argc, char** argv) {
                               {"out", out_dir},                {"truth", truth_path},
                               {"levels", levels},              {"twist_surface", twist_surface},
                               {"radial_surface", radial_surface}, {"min_radius_fraction", min_radius_fraction},
-                              {"strain", !no_strain},          {"thickness", !no_thickness}};
+                              {"strain", !no_strain},          {"thickness", !no_thickness},
+                              {"dicom", dicom_dir},            {"contours", contours_dir}};
     PROHEART_DEBUG("heart-report options: " << options.dump());
 
     // 2. Inputs.
@@ -114,8 +128,24 @@ int main(int argc, char** argv) {
     params.strain = !no_strain;
     params.thickness = !no_thickness;
 
+    // The expert contours and their series, read and checked before any work.
+    std::vector<ExpertContour> contours;
+    DicomSeriesInfo dicom;
+    if (!contours_dir.empty()) {
+      dicom = read_dicom_series_info(dicom_dir);
+      contours = read_sunnybrook_contours(dicom, contours_dir);
+    }
+
     // 3. Analysis (all validation happens here, before anything is written).
     const MotionAnalysis a = analyse_motion(motion, params);
+    ContourComparison cc;
+    std::vector<ExpertVolumeRow> expert_volumes;
+    if (!contours.empty()) {
+      const int frames = static_cast<int>(dicom.times_ms.size());
+      cc = compare_with_contours(model, series, dicom.geometry, frames, contours);
+      expert_volumes = expert_volume_rows(contoured_phases(dicom, contours), a.lv_volume_mm3,
+                                          series_frame_of_phase(series, frames));
+    }
     TruthComparison tc;
     if (!truth_path.empty()) tc = compare_with_phantom_truth(a, truth, truth_path);
 
@@ -125,7 +155,7 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) inputs.emplace_back(truth_path);
     for (const char* f : {"report.json", "report.html", "volumes.csv", "rotation.csv", "radial.csv", "thickness.csv",
                           "strain.csv", "volumes.png", "rotation.png", "radial.png", "thickness.png", "strain.png",
-                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv", "aha_segments.csv"})
+                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv", "aha_segments.csv", "contours.json"})
       require_not_an_input(dir / f, inputs);
     for (const auto& q : bullseye_quantities()) require_not_an_input(dir / ("bullseye_" + q + ".png"), inputs);
     create_output_folder(dir);
@@ -139,6 +169,27 @@ int main(int argc, char** argv) {
       o.truth_file = truth_path;
     }
     if (series.metadata.contains("cycle")) o.cycle = &series.metadata["cycle"];  // simulate-heart's cardiac cycle
+    if (!contours.empty()) {
+      const std::vector<fs::path> overlays = write_contour_overlays(model, series, read_sequence(dicom_dir), contours, dir);
+      o.extra_sections.push_back(contour_report_section(cc, expert_volumes, overlays));
+      nlohmann::json vj = nlohmann::json::array();
+      for (const auto& r : expert_volumes)
+        vj.push_back({{"phase", r.phase}, {"series_frame", r.series_frame}, {"expert_lv_ml", r.expert_ml},
+                      {"model_lv_ml", std::isfinite(r.model_ml) ? nlohmann::json(r.model_ml) : nlohmann::json()}});
+      nlohmann::json cj = to_json(cc);
+      cj["volumes"] = vj;
+      cj["dicom"] = dicom_dir;
+      cj["contours"] = contours_dir;
+      o.extra_json["expert_contours"] = cj;
+      AtomicFile f(dir / "contours.json");
+      std::ofstream(f.temp_path()) << cj.dump(2) << '\n';
+      f.commit();
+      for (const auto& p : cc.phases)
+        std::printf("heart-report: %s contours at phase %d: mean distance %.2f mm over %d of %d slices (largest Hausdorff %.2f mm)\n",
+                    contour_kind_name(p.kind), p.phase + 1, p.mean_mm, p.slices_with_model, p.slices, p.max_hausdorff_mm);
+      for (const auto& r : expert_volumes)
+        std::printf("heart-report: LV cavity at phase %d: model %.1f ml, experts %.1f ml\n", r.phase + 1, r.model_ml, r.expert_ml);
+    }
     write_heart_report(a, dir, o);
 
     // 5. Summary.

@@ -632,6 +632,8 @@ nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, 
   for (const auto& [k, v] : j["conventions"].items()) h.conventions.push_back(k + ": " + v.get<std::string>());
   h.figures = figs;
   h.sections = sections;
+  h.sections.insert(h.sections.end(), o.extra_sections.begin(), o.extra_sections.end());
+  for (const auto& [k, v] : o.extra_json.items()) j[k] = v;
   data_files.insert(data_files.begin(), "report.json");
   h.data_files = data_files;
   h.notes = notes;

@@ -83,6 +83,10 @@ struct HeartReportOptions {
   /// adds the pressure-volume loops (pv_loop.png, pressure_volume.csv): the cycle's pressure at
   /// each frame against the volume measured here, beside the simulation's own per-step loop.
   const nlohmann::json* cycle = nullptr;
+  /// Sections the caller adds after the page's own (e.g. the comparison with expert contours),
+  /// and entries it adds to report.json.
+  std::vector<HtmlSection> extra_sections;
+  nlohmann::json extra_json = nlohmann::json::object();
 };
 
 /// The AHA bull's-eye plots write_heart_report draws (bullseye_<quantity>.png), in this order:
