@@ -95,9 +95,14 @@ struct ImageForceParams {
   double min_search_range_mm = 5.0;     ///< R_min of the shrinking range (mm, > 0)
   double shrink_evaluations = 20;       ///< tau of the shrinking range (evaluations, > 0)
   /// A region whose contrast |outside - myocardium| on the first frame is below this many
-  /// robust noise sigmas (1.4826 MAD of the samples) gets no force (an all-noise image, a
-  /// region the modality does not show), with a warning (>= 0).
-  double min_contrast_to_noise = 2.0;
+  /// robust sigmas of its samples (1.4826 MAD, the mean of the wall's and the outside's) gets no
+  /// force (an all-noise image, a region the modality does not show), with a warning (>= 0).
+  /// The sigmas hold the tissue's own structure as well as the noise: on a real bSSFP cine the
+  /// blood pool's trabeculae, papillary muscles and the partial volume of 8 mm slices give the
+  /// LV endocardium 1.65 (Sunnybrook SCD0000301: blood 135, wall 62, sigmas 70 and 18), while
+  /// what must get no force sits far below 1: pure noise ~0.1, the SPECT phantom's faint RV 0.03
+  /// and epicardium 0.50. (2, the first value, silenced the real case's endocardium.)
+  double min_contrast_to_noise = 1.0;
   /// The targets are searched again when the load is asked this long (ms, >= 0) after the last
   /// search; in between the springs pull toward the last targets. 0: a search at every call.
   double update_interval_ms = 0.0;

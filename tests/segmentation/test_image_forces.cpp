@@ -249,8 +249,9 @@ TEST(TimeContinuousForceField, BadInputs) {
 
 TEST(TimeContinuousForceField, AllNoiseImageGivesWeakBoundedForces) {
   const CubeModel c = cube_model();
-  // Pure noise: the region's contrast on frame 0 is below two noise sigmas, so the region gets no
-  // force (stated by the confidence), and every force stays a spring of at most max_distance_mm.
+  // Pure noise: the region's contrast on frame 0 is far below the noise (the medians of two
+  // samples of one distribution differ by ~sigma / sqrt(n)), so the region gets no force (stated
+  // by the confidence), and every force stays a spring of at most max_distance_mm.
   std::mt19937 rng(7);
   std::normal_distribution<float> noise(100.0f, 20.0f);
   auto noisy = [&] {
@@ -263,7 +264,9 @@ TEST(TimeContinuousForceField, AllNoiseImageGivesWeakBoundedForces) {
   const Eigen::VectorXd F = field.load(50, Eigen::VectorXd::Zero(3 * c.mesh.point_count()));
   for (Eigen::Index i = 0; i < c.mesh.point_count(); ++i)
     EXPECT_LE(Vec3(F[3 * i], F[3 * i + 1], F[3 * i + 2]).norm(), field.spring_stiffness()[i] * p.max_distance_mm + 1e-9);
-  EXPECT_LT(field.intensities().contrast_to_noise.at("epi"), 2.0);
+  std::printf("pure noise: contrast to noise %.3f\n", field.intensities().contrast_to_noise.at("epi"));
+  EXPECT_LT(field.intensities().contrast_to_noise.at("epi"), 0.5);
+  EXPECT_LT(field.intensities().contrast_to_noise.at("epi"), p.min_contrast_to_noise);
   EXPECT_EQ(field.last_mean_confidence(), 0.0);
 }
 
