@@ -90,7 +90,8 @@ Labels3 interpolate_slices(const Labels3& labels, const ShapeInterpolationParams
   ShapeInterpolationReport rep;
   rep.input = slice_geometry(labels.geometry());
   const int a = rep.input.axis;
-  const auto [b, c] = plane_axes(a);
+  const auto axes_bc = plane_axes(a);  // not a structured binding: clang 14 cannot capture one in a lambda
+  const int b = axes_bc.first, c = axes_bc.second;
   const Vec3i dims = labels.dims();
   const Vec3 w = labels.spacing();
   auto at = [&](int p, int q, int s) -> std::int32_t {
