@@ -61,7 +61,7 @@ fi
 
 /usr/bin/python3 - "$work" "$peer" "$machine" "$mesh_s" "$here/results" <<'EOF'
 import json, sys, os, shutil
-work, peer, machine, mesh_s, results = sys.argv[1], sys.argv[2] == "1", sys.argv[3], float(sys.argv[4]), sys.argv[5]
+work, peer, machine, mesh_s, results = sys.argv[1], sys.argv[2] == "1", sys.argv[3], float(sys.argv[4]) / 1000, sys.argv[5]
 lab = json.load(open(os.path.join(work, "labels", "contours.json")))
 expert = {p["phase"]: p["cavity_ml"] for p in lab["phases"] if p["endo_slices"]}
 ed, es = 19, 6
@@ -93,13 +93,14 @@ out.append("Expert volumes (slice summation of their contours): ED %.1f mL, ES %
 out.append("Contour distance: on every slice the experts contoured, the model's LV endocardium cut by the slice plane against the "
            "expert polygon, mean of the two directed mean distances (mm); averaged over the slices the model crosses (of 10); "
            "Hausdorff: the largest over the slices. The model's ED volume is its closed cavity; the experts' is a slice summation.\n")
-out.append("| method | EDV (mL) | ESV (mL) | EF (%) | EF error (points) | ED contour distance (mm) | ES contour distance (mm) | ES Hausdorff (mm) | slices at ES | wall time (s) |")
+out.append("| method | LV at ED (mL) | LV at ES (mL) | EF (%) | EF error (points) | ED contour distance (mm) | ES contour distance (mm) | ES Hausdorff (mm) | slices at ES | wall time (s) |")
 out.append("|---|---|---|---|---|---|---|---|---|---|")
 out.append("| experts | %.1f | %.1f | %.1f | | | | | 10 | |" % (expert[ed], expert[es], ef_x))
 for m, vd, vs, ef, ded, des, sec in rows:
     out.append("| %s | %.1f | %.1f | %.1f | %+.1f | %.2f | %.2f | %.2f | %d of %d | %.1f |" % (
         m, vd, vs, ef, ef - ef_x, ded["mean_mm"], des["mean_mm"], des["max_hausdorff_mm"], des["slices_with_model"], des["slices"], sec))
-out.append("\nMeshing took %.1f s. The peer starts from the experts' own ED label on the image grid; the models start from a coarse mesh of it.\n" % mesh_s)
+out.append("\nVolumes and EF at the experts' ED and ES phases (20 and 7). Wall time: the segmentation of the 20 phases (the peer: all its registrations and resamplings). "
+           "Meshing took %.1f s. The peer starts from the experts' own ED label on the image grid; the models start from a coarse mesh of it.\n" % mesh_s)
 os.makedirs(results, exist_ok=True)
 open(os.path.join(results, "sunnybrook.md"), "w").write("\n".join(out) + "\n")
 png = os.path.join(work, "proactive", "report", "contours_slice_05.png")
