@@ -137,6 +137,44 @@ def surface_error(mask, affine, vertices, step=1.0):
     return float(np.mean(np.abs(d))), float(np.mean(d))
 
 
+def propagate_mask(frames, mask0, mask0_array, par, out, threads):
+    """Registers every frame k+1 (fixed) to frame k (moving) with elastix (parameter file `par`),
+    so that T_k maps a point of frame k+1 to frame k, and carries the mask of frame 0 (file
+    `mask0`, array `mask0_array`) to every frame k by one transformix resampling through the
+    composed chain T_0(T_1(...T_{k-1}(x))) (elastix "Compose" with
+    InitialTransformParametersFileName). Returns the float masks, clipped to [0, 1]."""
+    nf = len(frames)
+    tp = []
+    for k in range(nf - 1):
+        d = os.path.join(out, "reg_%03d" % k)
+        os.makedirs(d, exist_ok=True)
+        run(["/usr/bin/elastix", "-f", frames[k + 1], "-m", frames[k], "-p", par, "-out", d,
+             "-threads", str(threads)], os.path.join(d, "run.log"))
+        tp.append(open(os.path.join(d, "TransformParameters.0.txt")).read())
+    masks = [mask0_array]
+    for k in range(1, nf):
+        d = os.path.join(out, "chain_%03d" % k)
+        os.makedirs(d, exist_ok=True)
+        # chain for frame k: T_0 outermost, its initial T_1, ..., T_{k-1} innermost
+        names = [os.path.join(d, "T_%03d.txt" % j) for j in range(k)]
+        for j in range(k):
+            init = names[j + 1] if j + 1 < k else "NoInitialTransform"
+            txt = "\n".join(
+                '(InitialTransformParametersFileName "%s")' % init
+                if line.startswith("(InitialTransformParametersFileName") else
+                '(HowToCombineTransforms "Compose")' if line.startswith("(HowToCombineTransforms") else line
+                for line in tp[j].splitlines())
+            open(names[j], "w").write(txt + "\n")
+        run(["/usr/bin/transformix", "-in", mask0, "-tp", names[0], "-out", d, "-threads", str(threads)],
+            os.path.join(d, "run.log"))
+        res = [f for f in os.listdir(d) if f.startswith("result.")]
+        if not res:
+            raise RuntimeError("transformix wrote no result for frame %d" % k)
+        m = np.asarray(nib.load(os.path.join(d, res[0])).dataobj, dtype=np.float32)
+        masks.append(np.clip(m, 0.0, 1.0))
+    return masks
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("seq")
@@ -167,35 +205,7 @@ def main():
             frames.append(fk)
         mask0 = os.path.join(a.out, "mask_000.nii.gz")
         nib.save(nib.Nifti1Image((lab0 == 2).astype(np.float32), aff), mask0)
-        # T_k: fixed frame k+1, moving frame k
-        tp = []
-        for k in range(nf - 1):
-            d = os.path.join(a.out, "reg_%03d" % k)
-            os.makedirs(d, exist_ok=True)
-            run(["/usr/bin/elastix", "-f", frames[k + 1], "-m", frames[k], "-p", par, "-out", d,
-                 "-threads", str(a.threads)], os.path.join(d, "run.log"))
-            tp.append(open(os.path.join(d, "TransformParameters.0.txt")).read())
-        masks = [(lab0 == 2).astype(np.float32)]
-        for k in range(1, nf):
-            d = os.path.join(a.out, "chain_%03d" % k)
-            os.makedirs(d, exist_ok=True)
-            # chain for frame k: T_0 outermost, its initial T_1, ..., T_{k-1} innermost
-            names = [os.path.join(d, "T_%03d.txt" % j) for j in range(k)]
-            for j in range(k):
-                init = names[j + 1] if j + 1 < k else "NoInitialTransform"
-                txt = "\n".join(
-                    '(InitialTransformParametersFileName "%s")' % init
-                    if line.startswith("(InitialTransformParametersFileName") else
-                    '(HowToCombineTransforms "Compose")' if line.startswith("(HowToCombineTransforms") else line
-                    for line in tp[j].splitlines())
-                open(names[j], "w").write(txt + "\n")
-            run(["/usr/bin/transformix", "-in", mask0, "-tp", names[0], "-out", d, "-threads", str(a.threads)],
-                os.path.join(d, "run.log"))
-            res = [f for f in os.listdir(d) if f.startswith("result.")]
-            if not res:
-                raise RuntimeError("transformix wrote no result for frame %d" % k)
-            m = np.asarray(nib.load(os.path.join(d, res[0])).dataobj, dtype=np.float32)
-            masks.append(np.clip(m, 0.0, 1.0))
+        masks = propagate_mask(frames, mask0, (lab0 == 2).astype(np.float32), par, a.out, a.threads)
         wall = time.time() - t0
         vols = [float(m.sum() * vox_ml) for m in masks]
         tv = [f["lv_volume_ml"] for f in truth["frames"]]

@@ -30,7 +30,7 @@ import numpy as np
 from skimage import measure
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_elastix import PARAMS, run  # noqa: E402  (the same registration as the phantom peer)
+from bench_elastix import PARAMS, propagate_mask  # noqa: E402  (the same registration as the phantom peer)
 
 
 def read_points(path):
@@ -114,32 +114,7 @@ def main():
     cavity0 = (lab == 1).astype(np.float32)
     mask0 = os.path.join(a.out, "mask_000.nii.gz")
     nib.save(nib.Nifti1Image(cavity0, aff), mask0)
-    tp = []
-    for k in range(nf - 1):
-        d = os.path.join(a.out, "reg_%03d" % k)
-        os.makedirs(d, exist_ok=True)
-        run(["/usr/bin/elastix", "-f", frames[k + 1], "-m", frames[k], "-p", par, "-out", d,
-             "-threads", str(a.threads)], os.path.join(d, "run.log"))
-        tp.append(open(os.path.join(d, "TransformParameters.0.txt")).read())
-    masks = [cavity0]
-    for k in range(1, nf):
-        d = os.path.join(a.out, "chain_%03d" % k)
-        os.makedirs(d, exist_ok=True)
-        names = [os.path.join(d, "T_%03d.txt" % j) for j in range(k)]
-        for j in range(k):
-            init = names[j + 1] if j + 1 < k else "NoInitialTransform"
-            txt = "\n".join(
-                '(InitialTransformParametersFileName "%s")' % init
-                if line.startswith("(InitialTransformParametersFileName") else
-                '(HowToCombineTransforms "Compose")' if line.startswith("(HowToCombineTransforms") else line
-                for line in tp[j].splitlines())
-            open(names[j], "w").write(txt + "\n")
-        run(["/usr/bin/transformix", "-in", mask0, "-tp", names[0], "-out", d, "-threads", str(a.threads)],
-            os.path.join(d, "run.log"))
-        res = [f for f in os.listdir(d) if f.startswith("result.")]
-        if not res:
-            raise RuntimeError("transformix wrote no result for frame %d" % k)
-        masks.append(np.clip(np.asarray(nib.load(os.path.join(d, res[0])).dataobj, dtype=np.float32), 0, 1))
+    masks = propagate_mask(frames, mask0, cavity0, par, a.out, a.threads)
     wall = time.time() - t0
     vols = [float(m.sum() * vox_ml) for m in masks]
     # Contour distances at every contoured phase, on the DICOM slices (mapped onto the NIfTI grid).

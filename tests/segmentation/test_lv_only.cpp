@@ -40,19 +40,10 @@ struct LvCase {
   fs::path dir, model, fine_model, cine, truth;
 };
 
-// Made once per build tree and shared by the tests of this file (ctest runs each in its own
-// process): made in a folder of this process, then renamed into place.
+// Made once per build tree and shared by the tests of this file.
 const LvCase& lv_case() {
   static const LvCase c = [] {
-    auto stamp = [](const char* tool) {
-      return std::to_string(fs::last_write_time(test::tools_dir() / tool).time_since_epoch().count());
-    };
-    const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
-    const fs::path final_dir = root / ("lv-only-case-v1-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
-    if (!fs::exists(final_dir / "done")) {
-      const fs::path mine = root / ("lv-only-making-" + std::to_string(::getpid()));
-      fs::remove_all(mine);
-      fs::create_directories(mine);
+    const fs::path dir = test::shared_case("lv-only-case-v1", {"mesh-from-image", "make-phantom"}, [](const fs::path& mine) {
       const std::string d = mine.string();
       std::ofstream(mine / "lv.json") << kParams;
       auto ok = [](const test::CommandResult& r) { EXPECT_EQ(r.status, 0) << r.output; };
@@ -66,17 +57,13 @@ const LvCase& lv_case() {
                                                "--facet-size 6 --facet-distance 1 --decimate-faces 3000 --out '" + d +
                                                "/m' -q"));
       ok(test::run_tool("mesh-from-image", "'" + d + "/ed/labels.nii.gz' --labels 1 --lv-label 2 --out '" + d + "/fine' -q"));
-      std::ofstream(mine / "done") << "ok\n";
-      std::error_code ec;
-      fs::rename(mine, final_dir, ec);
-      if (ec) fs::remove_all(mine);
-    }
+    });
     LvCase c;
-    c.dir = final_dir;
-    c.model = final_dir / "m" / "heart.h5";
-    c.fine_model = final_dir / "fine" / "heart.h5";
-    c.cine = final_dir / "cine" / "image.nii.gz";
-    c.truth = final_dir / "cine" / "truth.json";
+    c.dir = dir;
+    c.model = dir / "m" / "heart.h5";
+    c.fine_model = dir / "fine" / "heart.h5";
+    c.cine = dir / "cine" / "image.nii.gz";
+    c.truth = dir / "cine" / "truth.json";
     return c;
   }();
   return c;

@@ -38,11 +38,8 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(f);
 }
 
-/// The phantom's ED labels meshed coarsely and its MRI-like sequence. Made once per build tree
-/// and shared by the test processes (ctest runs each test in its own process, in parallel): made
-/// in a folder of this process, then renamed into place in one step; a process that loses the
-/// race uses the winner's and removes its own. The folder's name carries the tools' modification
-/// times, so a rebuilt mesher or phantom makes a new case.
+/// The phantom's ED labels meshed coarsely and its MRI-like sequence, made once per build tree
+/// and shared by the test processes (test::shared_case).
 struct PhantomCase {
   fs::path dir, model_path, sequence_path, truth_path, ed_labels_path;
   fs::path spect_path, spect_truth_path;  ///< SPECT-like: 4.5 mm voxels, psf 5 mm, faint RV wall
@@ -51,15 +48,8 @@ struct PhantomCase {
 
 const PhantomCase& phantom_case() {
   static const PhantomCase c = [] {
-    auto stamp = [](const char* tool) {
-      return std::to_string(fs::last_write_time(test::tools_dir() / tool).time_since_epoch().count());
-    };
-    const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
-    const fs::path final_dir = root / ("segment-phantom-case-v3-" + stamp("mesh-from-image") + "-" + stamp("make-phantom"));
-    if (!fs::exists(final_dir / "done")) {
-      const fs::path mine = root / ("segment-phantom-making-" + std::to_string(::getpid()));
-      fs::remove_all(mine);
-      fs::create_directories(mine);
+    const fs::path final_dir = test::shared_case("segment-phantom-case-v3", {"mesh-from-image", "make-phantom"},
+                                                 [](const fs::path& mine) {
       const auto m = test::mesh_phantom_ed(mine, "2 2 2", "--cell-size 7 --facet-size 6 --facet-distance 1 --decimate-faces 3000");
       EXPECT_EQ(m.status, 0) << m.output;
       const auto s = test::run_tool("make-phantom", "--out '" + (mine / "cine").string() +
@@ -75,11 +65,7 @@ const PhantomCase& phantom_case() {
                                                           "' --modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 "
                                                           "--seed 7 --no-surfaces -q");
       EXPECT_EQ(e40.status, 0) << e40.output;
-      std::ofstream(mine / "done") << "ok\n";
-      std::error_code ec;
-      fs::rename(mine, final_dir, ec);  // fails if another process was first: use its case
-      if (ec) fs::remove_all(mine);
-    }
+    });
     PhantomCase c;
     c.dir = final_dir;
     c.model_path = final_dir / "m" / "heart.h5";

@@ -9,9 +9,11 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 
@@ -78,6 +80,30 @@ inline CommandResult mesh_phantom_ed(const std::filesystem::path& dir, const std
                                                  " --no-surfaces -q");
   if (r.status != 0) return r;
   return run_tool("mesh-from-image", "'" + d + "/ed/labels.nii.gz' --labels 1 " + mesh_args + " --out '" + d + "/" + out + "' -q");
+}
+
+/// A case folder made once per build tree and shared by the test processes (ctest runs each test
+/// in its own process, in parallel): `make` fills a folder of this process, which is then renamed
+/// into place in one step; a process that loses the race uses the winner's and removes its own.
+/// The name carries the modification times of `tools`, so a rebuilt tool makes a new case.
+inline std::filesystem::path shared_case(const std::string& name, const std::vector<std::string>& tools,
+                                         const std::function<void(const std::filesystem::path&)>& make) {
+  namespace fs = std::filesystem;
+  std::string stamp;
+  for (const auto& t : tools) stamp += "-" + std::to_string(fs::last_write_time(tools_dir() / t).time_since_epoch().count());
+  const fs::path root = fs::path(PROHEART_BINARY_DIR) / "test-output";
+  const fs::path final_dir = root / (name + stamp);
+  if (!fs::exists(final_dir / "done")) {
+    const fs::path mine = root / (name + "-making-" + std::to_string(::getpid()));
+    fs::remove_all(mine);
+    fs::create_directories(mine);
+    make(mine);
+    std::ofstream(mine / "done") << "ok\n";
+    std::error_code ec;
+    fs::rename(mine, final_dir, ec);  // fails if another process was first: use its case
+    if (ec) fs::remove_all(mine);
+  }
+  return final_dir;
 }
 
 /// Runs python code with Debian's interpreter (which has the independent readers).
