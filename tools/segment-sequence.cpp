@@ -163,7 +163,9 @@ int main(int argc, char** argv) {
     summary["sequence_file"] = seq_path;
     summary["params_file"] = params_path;
     summary["params"] = params_json;
-    summary["frame_times_source"] = frame_interval_ms > 0 ? "--frame-interval-ms" : "the sequence (pixdim[4] or .h5 times)";
+    summary["frame_times_source"] = frame_interval_ms > 0                 ? "--frame-interval-ms"
+                                    : fs::is_directory(seq_path)           ? "the DICOM series (mean TriggerTime per phase)"
+                                                                           : "the sequence (pixdim[4] or .h5 times)";
     summary["ed_frame"] = ed_frame;
     if (period_ms > 0) summary["period_ms"] = period_ms;
     summary["source_frames"] = source_frames;
