@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "core/error.h"
@@ -402,36 +403,78 @@ double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynami
   settings.progress = false;
   settings.stop_after_lv_ejection = cycle.mode == CycleParams::Mode::valves;
   int n = 0;
-  auto ef_of = [&](double s0) {
+  // A beat that fails numerically (tets inverted beyond the tolerance) is taken as too strong a
+  // contraction: the search stays below the smallest failing sigma0 (fail_at). A heart that
+  // cannot reach the target before failing is an InputError saying so.
+  double fail_at = std::numeric_limits<double>::infinity();
+  std::string fail_why;
+  auto ef_of = [&](double s0) -> std::optional<double> {
     contraction.sigma0_kPa = s0;
     ++n;
-    const double e = run_beat(heart, dynamics, contraction, intervals, cycle, settings).lv_ef_percent;
-    PROHEART_INFO("calibration: sigma0 " << s0 << " kPa -> LV EF " << e << " %");
-    return e;
+    try {
+      const double e = run_beat(heart, dynamics, contraction, intervals, cycle, settings).lv_ef_percent;
+      PROHEART_INFO("calibration: sigma0 " << s0 << " kPa -> LV EF " << e << " %");
+      return e;
+    } catch (const NumericalError& err) {
+      PROHEART_INFO("calibration: sigma0 " << s0 << " kPa -> numerical failure, taken as too strong (" << err.what() << ")");
+      if (s0 < fail_at) fail_at = s0, fail_why = err.what();
+      return std::nullopt;
+    }
   };
-  // Bracket [lo, hi] with EF(lo) < target < EF(hi), then regula falsi (Illinois) inside it.
-  double lo = 0, ef_lo = 0, hi = std::max(contraction.sigma0_kPa, 1.0), ef_hi = ef_of(hi);
-  while (ef_hi < target) {
-    if (std::abs(ef_hi - target) <= tol) break;
-    lo = hi, ef_lo = ef_hi;
-    hi = std::min(sigma_max, hi * std::clamp(target / std::max(ef_hi, 1.0) * 1.2, 1.3, 4.0));
+  // Bracket [lo, hi] with EF(lo) < target < EF(hi), then regula falsi (Illinois) inside it;
+  // bisection while an end of the bracket has failed.
+  double lo = 0, ef_lo = 0, hi = std::max(contraction.sigma0_kPa, 1.0);
+  std::optional<double> r = ef_of(hi);
+  for (;;) {
+    if (!r) {  // too strong: halve the step toward the last sigma0 that ran
+      hi = 0.5 * (lo + hi);
+      PROHEART_REQUIRE(hi - lo > 0.5, "scene", "mechanics.target_ef_percent",
+                       "an LV EF of " << target << " % is not reached before the mechanics fails: EF " << ef_lo
+                                      << " % at sigma0 " << lo << " kPa, a numerical failure at " << fail_at
+                                      << " kPa (" << fail_why << ")");
+      r = ef_of(hi);
+      continue;
+    }
+    if (*r >= target || std::abs(*r - target) <= tol) break;
+    lo = hi, ef_lo = *r;
+    double next = std::min(sigma_max, hi * std::clamp(target / std::max(*r, 1.0) * 1.2, 1.3, 4.0));
+    if (next >= fail_at) next = 0.5 * (hi + fail_at);
     PROHEART_REQUIRE(lo < sigma_max, "scene", "mechanics.target_ef_percent",
                      "an LV EF of " << target << " % is not reached with sigma0 up to " << sigma_max
                                     << " kPa (reached " << ef_lo << " %)");
-    ef_hi = ef_of(hi);
+    PROHEART_REQUIRE(next - lo > 0.5, "scene", "mechanics.target_ef_percent",
+                     "an LV EF of " << target << " % is not reached before the mechanics fails: EF " << ef_lo
+                                    << " % at sigma0 " << lo << " kPa, a numerical failure at " << fail_at << " kPa ("
+                                    << fail_why << ")");
+    hi = next;
+    r = ef_of(hi);
   }
+  double ef_hi = *r;
   double best = hi, ef_best = ef_hi;
+  bool hi_known = true;  // false once a trial inside the bracket failed: bisect until one runs
   int side = 0;
-  for (int it = 0; it < 20 && std::abs(ef_best - target) > tol; ++it) {
-    const double s = lo + (target - ef_lo) * (hi - lo) / (ef_hi - ef_lo);
-    const double e = ef_of(s);
-    best = s, ef_best = e;
-    if (e < target) {
-      lo = s, ef_lo = e;
-      if (side == -1) ef_hi = target + (ef_hi - target) / 2;
+  for (int it = 0; it < 30 && std::abs(ef_best - target) > tol; ++it) {
+    const double s = hi_known ? lo + (target - ef_lo) * (hi - lo) / (ef_hi - ef_lo) : 0.5 * (lo + hi);
+    const std::optional<double> e = ef_of(s);
+    if (!e) {
+      hi = s, hi_known = false, side = 0;
+      PROHEART_REQUIRE(hi - lo > 0.5, "scene", "mechanics.target_ef_percent",
+                       "an LV EF of " << target << " % is not reached before the mechanics fails: EF " << ef_lo
+                                      << " % at sigma0 " << lo << " kPa, a numerical failure at " << fail_at << " kPa ("
+                                      << fail_why << ")");
+      continue;
+    }
+    best = s, ef_best = *e;
+    if (*e < target) {
+      lo = s, ef_lo = *e;
+      if (side == -1 && hi_known) ef_hi = target + (ef_hi - target) / 2;
       side = -1;
+      PROHEART_REQUIRE(hi_known || hi - lo > 0.5, "scene", "mechanics.target_ef_percent",
+                       "an LV EF of " << target << " % is not reached before the mechanics fails: EF " << ef_lo
+                                      << " % at sigma0 " << lo << " kPa, a numerical failure at " << fail_at << " kPa ("
+                                      << fail_why << ")");
     } else {
-      hi = s, ef_hi = e;
+      hi = s, ef_hi = *e, hi_known = true;
       if (side == 1) ef_lo = target - (target - ef_lo) / 2;
       side = 1;
     }

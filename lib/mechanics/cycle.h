@@ -145,9 +145,12 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
 
 /// sigma0 (kPa) that makes the LV ejection fraction of run_beat equal `target_ef_percent`
 /// within `tol_points`, by a secant search on sigma0 bracketed by bisection (EF rises with
-/// sigma0). `contraction.sigma0_kPa` is the first guess. Returns the calibrated value and the
-/// EF reached (through `ef_reached`); InputError if the target cannot be reached below
-/// `sigma0_max_kPa`.
+/// sigma0). `contraction.sigma0_kPa` is the first guess. A beat that fails numerically (more
+/// inverted tets than the tolerance) counts as too strong: the search stays below the smallest
+/// failing sigma0 (a dilated, thin-walled heart fails at the default sigma0 yet reaches a low
+/// EF below it). Returns the calibrated value and the EF reached (through `ef_reached`);
+/// InputError if the target cannot be reached below `sigma0_max_kPa`, or before the mechanics
+/// fails.
 double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynamics, ContractionParams contraction,
                         const DepolarisationIntervals& intervals, const CycleParams& cycle, BeatSettings settings,
                         double target_ef_percent, double tol_points = 0.5, double* ef_reached = nullptr,
