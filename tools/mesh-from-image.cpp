@@ -300,8 +300,11 @@ int main(int argc, char** argv) {
       std::ofstream(f.temp_path()) << quality.dump(2) << '\n';
       f.commit();
     }
-    std::cout << "mesh-from-image: " << voxels << " voxels -> " << mc_faces << " -> " << surface.face_count()
- << (mr.interpolated ? " (thick slices interpolated to " + std::to_string(mr.interpolation.output_slice_spacing_mm).substr(0, 5) + " mm)" : std::string())
+    std::cout << "mesh-from-image: " << voxels << " voxels"
+              << (mr.interpolated ? " (thick slices interpolated to " +
+                                        std::to_string(mr.interpolation.output_slice_spacing_mm).substr(0, 5) + " mm)"
+                                  : std::string())
+              << " -> " << mc_faces << " -> " << surface.face_count()
               << " faces (Hausdorff " << hausdorff << " mm) -> " << q.tets << " tets, " << mesh.point_count()
               << " points, min dihedral " << q.min_dihedral_deg << " deg, " << q.inverted << " inverted; "
               << anatomy_summary << "; "
