@@ -735,15 +735,7 @@ py::dict mesh_from_image_py(const fs::path& image, const py::object& labels_obj,
       L0 = read_image<std::int32_t>(in);
     const MeshFromImageResult mr = proheart::mesh_from_image(L0, intensity, mp);
     const Labels3& L = mr.labels;  // the label image the mesh came from (interpolated thick slices)
-    if (mr.interpolated && mr.interpolation.base_slice >= 0) {
-      // A short-axis stack: the base is the basal slice's face (where the cavity is open), and
-      // the long axis runs from the base's centre to the apex (a round, dilated LV has no clear
-      // principal axis).
-      ap.tags.has_base_plane = true;
-      ap.tags.base_point_mm = mr.interpolation.base_point_mm;
-      ap.tags.base_normal = mr.interpolation.base_normal;
-      ap.axis_method = AxisMethod::base_apex;
-    }
+    if (mr.interpolated) use_short_axis_base(mr.interpolation, ap);
     const TetMesh& mesh = mr.mesh;
     model.mesh = mesh;
     if (anatomy) {

@@ -233,15 +233,7 @@ int main(int argc, char** argv) {
     L0 = Labels3();
     intensity = Image3<float>();
     const Labels3& L = mr.labels;  // the label image the mesh came from, for the surface tags
-    if (mr.interpolated && mr.interpolation.base_slice >= 0) {
-      // A short-axis stack: the base is the basal slice's face (where the cavity is open), and
-      // the long axis runs from the base's centre to the apex (a round, dilated LV has no clear
-      // principal axis).
-      ap.tags.has_base_plane = true;
-      ap.tags.base_point_mm = mr.interpolation.base_point_mm;
-      ap.tags.base_normal = mr.interpolation.base_normal;
-      ap.axis_method = AxisMethod::base_apex;
-    }
+    if (mr.interpolated) use_short_axis_base(mr.interpolation, ap);
     const TetMesh& mesh = mr.mesh;
     const TetQuality& q = mr.quality;
     const TriMesh& surface = mr.surface;

@@ -70,6 +70,15 @@ void apply_atlas(const TetMesh& mesh, const AtlasInput& atlas, Anatomy& an, cons
   an.summary["atlas"] = j;
 }
 
+bool use_short_axis_base(const ShapeInterpolationReport& r, AnatomyParams& p) {
+  if (r.base_slice < 0) return false;
+  p.tags.has_base_plane = true;
+  p.tags.base_point_mm = r.base_point_mm;
+  p.tags.base_normal = r.base_normal;
+  p.axis_method = AxisMethod::base_apex;
+  return true;
+}
+
 Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyParams& p, const AtlasInput& atlas) {
   Anatomy an;
   an.surfaces = labels ? tag_surfaces_from_labels(mesh, *labels, p.tags)

@@ -12,6 +12,7 @@
 #include "anatomy/fibres.h"
 #include "anatomy/lv_axes.h"
 #include "anatomy/surface_tags.h"
+#include "image/shape_interpolation.h"
 
 namespace proheart {
 
@@ -37,6 +38,12 @@ struct AtlasInput {
 
   bool empty() const { return !zones && !vectors; }
 };
+
+/// For a model meshed from an interpolated short-axis stack (report.base_slice >= 0): the base is
+/// the basal slice's face, where the cavity is open, and the long axis runs from the base's
+/// centre to the apex (a round, dilated LV has no clear principal axis). Sets the base plane and
+/// the axis method of `p`; returns whether it did.
+bool use_short_axis_base(const ShapeInterpolationReport& report, AnatomyParams& p);
 
 struct Anatomy {
   SurfaceMap surfaces;     ///< lv_endo, rv_endo, epi, base (those present)
