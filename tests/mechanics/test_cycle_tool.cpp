@@ -228,17 +228,18 @@ TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
 TEST(CycleTool, ACalibrationThatFailsNumericallySearchesBelowTheFailure) {
   // With no inverted tet tolerated, the sample heart's beat fails at the default sigma0 (its RV
   // cusps invert) and at half of it; a low EF target is still reached below the failure, as a
-  // dilated, thin-walled patient heart needs (the Sunnybrook LV fails at 61 kPa).
+  // dilated, thin-walled patient heart needs (the Sunnybrook LV fails at 61 kPa). (A low target:
+  // each trial is a beat of the 35k-tet heart, and this one is reached in four.)
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
-  std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 15, "max_inverted_fraction": 0}})";
+  std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 7.5, "max_inverted_fraction": 0}})";
   auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run -v");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("numerical failure, taken as too strong"), std::string::npos) << r.output;
   const nlohmann::json s = read_json(d / "run" / "summary.json");
   const double ef = s["mechanics"]["lv"]["ef_percent"].get<double>(), s0 = s["mechanics"]["sigma0_kPa"].get<double>();
   std::printf("calibrated sigma0 %.2f kPa in %d runs: LV EF %.2f %%\n", s0, s["mechanics"]["calibration"]["runs"].get<int>(), ef);
-  EXPECT_NEAR(ef, 15.0, 0.5);
+  EXPECT_NEAR(ef, 7.5, 0.5);  // the calibration's tolerance
   EXPECT_LT(s0, 50.0);
 }
 
