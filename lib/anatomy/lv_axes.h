@@ -46,7 +46,7 @@ struct LvAxes {
 /// front of it, so the direction from the LV axis to the septum is taken as Right + Anterior in
 /// the NIfTI world frame (RAS+, image_io.h), made perpendicular to the long axis. It holds for a
 /// model in scanner coordinates of a heart in its usual position (checked on the Sunnybrook
-/// cine, whose RV lies along it within ~20 degrees); a model in another frame (a phantom's local
+/// cine, whose RV lies along it as seen by eye on its mid slices: not measured as an angle); a model in another frame (a phantom's local
 /// frame, a flipped image) gets a septum as wrong as its frame, which the anatomy summary
 /// reports ("septum": "prior").
 inline const Vec3 kSeptumPriorRas = Vec3(1, 1, 0).normalized();

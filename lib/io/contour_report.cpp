@@ -117,6 +117,12 @@ std::vector<std::filesystem::path> write_contour_overlays(const HeartModel& mode
   std::map<int, std::set<int>> phases_of_slice;
   for (const auto& c : contours) phases_of_slice[c.slice].insert(c.phase);
   std::vector<std::filesystem::path> files;
+  std::map<int, Points> moved;  // per series frame, computed once
+  auto moved_at = [&](int f) -> const Points& {
+    auto it = moved.find(f);
+    if (it == moved.end()) it = moved.emplace(f, moved_points(series, f)).first;
+    return it->second;
+  };
   const Rgb expert_endo{0, 114, 178}, expert_epi{86, 180, 233}, model_endo{230, 159, 0}, model_epi{240, 228, 66};
   for (const auto& [slice, phases] : phases_of_slice) {
     std::vector<SliceOverlay> views;
@@ -147,7 +153,7 @@ std::vector<std::filesystem::path> write_contour_overlays(const HeartModel& mode
         if (it == model.surfaces.end()) continue;
         OverlayContour m;
         m.label = std::string("model ") + it->first;
-        m.points = model_contour_pixels(moved_points(series, f), it->second, g, slice);
+        m.points = model_contour_pixels(moved_at(f), it->second, g, slice);
         m.segments = true;
         m.closed = false;
         m.color = c.kind == ContourKind::endo ? model_endo : model_epi;
@@ -181,15 +187,6 @@ std::vector<ExpertVolumeRow> expert_volume_rows(const std::vector<ContouredPhase
   return rows;
 }
 
-namespace {
-std::string num(double v, int decimals) {
-  if (!std::isfinite(v)) return "n/a";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", decimals, v);
-  return b;
-}
-}  // namespace
-
 HtmlSection contour_report_section(const ContourComparison& c, const std::vector<ExpertVolumeRow>& volumes,
                                    const std::vector<std::filesystem::path>& overlays) {
   HtmlSection sec;
@@ -202,24 +199,24 @@ HtmlSection contour_report_section(const ContourComparison& c, const std::vector
   HtmlTable vt;
   vt.header = {"Phase", "Series frame", "Expert LV cavity (ml)", "Model LV cavity (ml)", "Difference (ml)"};
   for (const auto& r : volumes)
-    vt.rows.push_back({std::to_string(r.phase + 1), std::to_string(r.series_frame), num(r.expert_ml, 1), num(r.model_ml, 1),
-                       num(r.model_ml - r.expert_ml, 1)});
+    vt.rows.push_back({std::to_string(r.phase + 1), std::to_string(r.series_frame), format_fixed(r.expert_ml, 1), format_fixed(r.model_ml, 1),
+                       format_fixed(r.model_ml - r.expert_ml, 1)});
   vt.caption = "LV cavity volumes at the contoured phases.";
   sec.tables.push_back(vt);
   HtmlTable pt;
   pt.header = {"Contour", "Phase", "Slices", "Slices the model crosses", "Mean distance (mm)", "Largest Hausdorff (mm)"};
   for (const auto& p : c.phases)
     pt.rows.push_back({contour_kind_name(p.kind), std::to_string(p.phase + 1), std::to_string(p.slices),
-                       std::to_string(p.slices_with_model), num(p.mean_mm, 2), num(p.max_hausdorff_mm, 2)});
+                       std::to_string(p.slices_with_model), format_fixed(p.mean_mm, 2), format_fixed(p.max_hausdorff_mm, 2)});
   pt.caption = "Per phase: the mean over the slices the model's surface crosses.";
   sec.tables.push_back(pt);
   HtmlTable st;
   st.header = {"Contour", "Phase", "Slice", "Mean (mm)", "Model to expert (mm)", "Expert to model (mm)", "Hausdorff (mm)"};
   for (const auto& s : c.slices)
     st.rows.push_back({contour_kind_name(s.kind), std::to_string(s.phase + 1), std::to_string(s.slice),
-                       s.distance.model_present ? num(s.distance.mean_mm, 2) : "no model contour",
-                       num(s.distance.model_to_expert_mm, 2), num(s.distance.expert_to_model_mm, 2),
-                       num(s.distance.hausdorff_mm, 2)});
+                       s.distance.model_present ? format_fixed(s.distance.mean_mm, 2) : "no model contour",
+                       format_fixed(s.distance.model_to_expert_mm, 2), format_fixed(s.distance.expert_to_model_mm, 2),
+                       format_fixed(s.distance.hausdorff_mm, 2)});
   st.caption = "Per contoured slice.";
   sec.tables.push_back(st);
   for (const auto& f : overlays)

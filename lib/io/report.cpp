@@ -14,6 +14,13 @@
 #include "io/plot.h"
 
 namespace proheart {
+
+std::string format_fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, v);
+  return b;
+}
 namespace fs = std::filesystem;
 
 namespace {
@@ -29,12 +36,7 @@ void write_text(const std::string& text, const fs::path& path) {
   out.commit();
 }
 
-std::string fmt(double v, int decimals = 2) {
-  if (!std::isfinite(v)) return "n/a";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", decimals, v);
-  return b;
-}
+std::string fmt(double v, int decimals = 2) { return format_fixed(v, decimals); }
 
 std::vector<double> to_ml(const std::vector<double>& v) {
   std::vector<double> o;

@@ -24,6 +24,9 @@ struct CsvTable {
 /// Throws InputError (field "csv") if the header and columns disagree in number or length.
 void write_csv(const CsvTable& table, const std::filesystem::path& path);
 
+/// v with `decimals` digits after the point, "n/a" when it is not finite (the report's cells).
+std::string format_fixed(double v, int decimals = 2);
+
 /// One row of the HTML summary table; `truth` and `error` may be empty.
 struct SummaryRow {
   std::string name, value, unit, truth, error;

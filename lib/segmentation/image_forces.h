@@ -99,7 +99,7 @@ struct ImageForceParams {
   /// force (an all-noise image, a region the modality does not show), with a warning (>= 0).
   /// The sigmas hold the tissue's own structure as well as the noise: on a real bSSFP cine the
   /// blood pool's trabeculae, papillary muscles and the partial volume of 8 mm slices give the
-  /// LV endocardium 1.65 (Sunnybrook SCD0000301: blood 135, wall 62, sigmas 70 and 18), while
+  /// LV endocardium 1.65 (Sunnybrook SCD0000301: outside 134.6, wall 62.3, mean of the two sigmas 43.8), while
   /// what must get no force sits far below 1: pure noise ~0.1, the SPECT phantom's faint RV 0.03
   /// and epicardium 0.50. (2, the first value, silenced the real case's endocardium.)
   double min_contrast_to_noise = 1.0;
