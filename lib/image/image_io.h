@@ -66,6 +66,10 @@ struct ImageInfo {
 struct NiftiWriteOptions {
   /// Write NIfTI-2 even when NIfTI-1 would do (NIfTI-2 is always used when a dim exceeds 32767).
   bool nifti2 = false;
+  /// Text stored as a NIfTI header extension of code 6 (NIFTI_ECODE_COMMENT; nibabel:
+  /// `img.header.extensions`); the tools put there the JSON of how the image was made. Empty:
+  /// no extension.
+  std::string comment;
 };
 
 /// The header of an image or sequence file (.nii, .nii.gz, .mhd, .mha, .h5) or of a DICOM

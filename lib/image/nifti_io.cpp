@@ -349,6 +349,18 @@ void write_nifti(const VolumeToWrite& v, const fs::path& path, const NiftiWriteO
 
   const std::size_t frame_bytes = v.geometry.voxel_count() * disk_type_size(v.type);
 
+  // The comment extension: esize (a multiple of 16, its 8 header bytes included), ecode 6, the
+  // text zero-padded; stored in the byte order of the header (this machine's).
+  std::vector<unsigned char> extension;
+  if (!options.comment.empty()) {
+    const std::int32_t esize = static_cast<std::int32_t>((8 + options.comment.size() + 1 + 15) / 16 * 16);
+    const std::int32_t ecode = 6;  // NIFTI_ECODE_COMMENT
+    extension.assign(static_cast<std::size_t>(esize), 0);
+    std::memcpy(extension.data(), &esize, 4);
+    std::memcpy(extension.data() + 4, &ecode, 4);
+    std::memcpy(extension.data() + 8, options.comment.data(), options.comment.size());
+  }
+
   // The header comes from nifticlib (nifti_convert_nim2n?hdr); the file is written here with
   // its znz layer, so that every write is checked (nifti_image_write reports failures only on
   // stderr, and nifticlib 3.0 truncates single-file NIfTI-2 headers when it reopens the data).
@@ -360,18 +372,22 @@ void write_nifti(const VolumeToWrite& v, const fs::path& path, const NiftiWriteO
     nifti_2_header h{};
     PROHEART_ASSERT(nifti_convert_nim2n2hdr(nim.get(), &h) == 0, "nifti_convert_nim2n2hdr failed");
     std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
-    h.vox_offset = 544;
+    h.vox_offset = static_cast<std::int64_t>(544 + extension.size());
     header.resize(sizeof h);
     std::memcpy(header.data(), &h, sizeof h);
   } else {
     nifti_1_header h{};
     PROHEART_ASSERT(nifti_convert_nim2n1hdr(nim.get(), &h) == 0, "nifti_convert_nim2n1hdr failed");
     std::memcpy(h.magic, "n+1\0", 4);
-    h.vox_offset = 352;
+    h.vox_offset = static_cast<float>(352 + extension.size());
     header.resize(sizeof h);
     std::memcpy(header.data(), &h, sizeof h);
   }
-  header.resize(header.size() + 4, 0);  // extension flag: no extensions
+  header.resize(header.size() + 4, 0);  // extension flag, then the extension if any
+  if (!extension.empty()) {
+    header[header.size() - 4] = 1;
+    header.insert(header.end(), extension.begin(), extension.end());
+  }
   znzFile fp = znzopen(temp.c_str(), "wb", gz ? 1 : 0);
   PROHEART_REQUIRE(!znz_isnull(fp), file, "output", "cannot open " << temp << " for writing");
   bool ok = znzwrite(header.data(), 1, header.size(), fp) == header.size();

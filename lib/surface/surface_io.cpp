@@ -151,9 +151,10 @@ void write_text_file(const std::string& data, const fs::path& path) {
   af.commit();
 }
 
-void write_obj(const TriMesh& m, const fs::path& path) {
+void write_obj(const TriMesh& m, const fs::path& path, const std::string& comment) {
   std::string s = "# proheart surface: " + std::to_string(m.V.rows()) + " vertices, " + std::to_string(m.F.rows()) +
                   " triangles, mm\n";
+  if (!comment.empty()) s += "# " + comment + "\n";
   s.reserve(s.size() + 60 * m.V.rows() + 30 * m.F.rows());
   for (Eigen::Index v = 0; v < m.V.rows(); ++v) {
     s += "v ";
@@ -375,10 +376,11 @@ void put(std::string& s, T x) {
   s.append(b, sizeof(T));
 }
 
-void write_ply(const TriMesh& m, const fs::path& path, bool binary) {
+void write_ply(const TriMesh& m, const fs::path& path, bool binary, const std::string& comment) {
   std::string s = "ply\nformat ";
   s += binary ? "binary_little_endian 1.0\n" : "ascii 1.0\n";
   s += "comment proheart surface, coordinates in mm\n";
+  if (!comment.empty()) s += "comment " + comment + "\n";
   s += "element vertex " + std::to_string(m.V.rows()) + "\nproperty double x\nproperty double y\nproperty double z\n";
   s += "element face " + std::to_string(m.F.rows()) + "\nproperty list uchar int vertex_indices\nend_header\n";
   if (binary) {
@@ -562,12 +564,16 @@ void write_surface(const TriMesh& mesh, const fs::path& path, const SurfaceWrite
     for (int c = 0; c < 3; ++c)
       PROHEART_REQUIRE(mesh.F(f, c) >= 0 && mesh.F(f, c) < nv, path.string(), "face " + std::to_string(f),
                        "vertex index " << mesh.F(f, c) << " out of range [0, " << nv << ")");
-  if (ext == ".obj") return write_obj(mesh, path);
-  if (ext == ".ply") return write_ply(mesh, path, options.binary);
+  std::string comment = options.comment;
+  for (char& ch : comment)
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  if (ext == ".obj") return write_obj(mesh, path, comment);
+  if (ext == ".ply") return write_ply(mesh, path, options.binary, comment);
   if (ext == ".stl") return write_stl(mesh, path, options.binary);
   if (ext == ".vtp") {
     VtkWriteOptions o;
     o.encoding = options.binary ? VtkEncoding::appended_raw : VtkEncoding::ascii;
+    o.comment = comment;
     return write_vtp(path, mesh, {}, {}, o);
   }
   throw InputError(path.string(), "extension", "unknown surface format '" + ext + "', expected .obj, .ply, .stl or .vtp");

@@ -18,6 +18,10 @@ namespace proheart {
 struct SurfaceWriteOptions {
   bool binary = true;  ///< PLY, STL: binary (little-endian) or ascii; VTP: appended raw or ascii;
                       ///< OBJ is always ascii
+  /// One line of text (the JSON of how the surface was made) kept in the file: a `#` line in
+  /// OBJ, a `comment` line in PLY, an XML comment in VTP; STL has no room for it (an 80-byte
+  /// header) and drops it. Line breaks are written as spaces.
+  std::string comment;
 };
 
 /// Reads a surface; the format from the extension (.obj, .ply, .stl, .vtp; case-insensitive).

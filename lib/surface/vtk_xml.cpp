@@ -740,8 +740,21 @@ void write_file_atomically(const fs::path& path, const std::string& content) {
   out.commit();
 }
 
-std::string header_xml(const char* type) {
-  return std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"") + type +
+std::string header_xml(const char* type, const std::string& comment) {
+  std::string xml = "<?xml version=\"1.0\"?>\n";
+  if (!comment.empty()) {
+    std::string c;
+    for (std::size_t i = 0; i < comment.size(); ++i) {
+      c += comment[i];
+      if (comment[i] == '-' && i + 1 < comment.size() && comment[i + 1] == '-') {
+        c += "\\u002d";
+        ++i;
+      }
+    }
+    if (!c.empty() && c.back() == '-') c += ' ';
+    xml += "<!-- " + c + " -->\n";
+  }
+  return xml + "<VTKFile type=\"" + type +
          "\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
 }
 
@@ -776,7 +789,7 @@ void write_vtu_unstructured(const fs::path& path, const VtkUnstructured& g, cons
   for (auto i : g.connectivity)
     PROHEART_REQUIRE(i >= 0 && i < g.points.rows(), path.string(), "Cells/connectivity", "internal: index " << i << " out of range");
   VtkWriter w(opts.encoding);
-  std::string xml = header_xml("UnstructuredGrid");
+  std::string xml = header_xml("UnstructuredGrid", opts.comment);
   xml += "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"" + std::to_string(g.points.rows()) + "\" NumberOfCells=\"" +
          std::to_string(nc) + "\">\n";
   write_fields(xml, w, path, "PointData", g.point_data, g.points.rows(), opts);
@@ -854,7 +867,7 @@ void write_vtp(const fs::path& path, const TriMesh& mesh, const FieldMap& point_
     offs[static_cast<std::size_t>(f)] = 3 * (f + 1);
   }
   VtkWriter w(opts.encoding);
-  std::string xml = header_xml("PolyData");
+  std::string xml = header_xml("PolyData", opts.comment);
   xml += "  <PolyData>\n    <Piece NumberOfPoints=\"" + std::to_string(mesh.V.rows()) +
          "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" + std::to_string(nf) + "\">\n";
   write_fields(xml, w, path, "PointData", point_data, mesh.V.rows(), opts);

@@ -39,6 +39,10 @@ struct VtkWriteOptions {
   /// Fields (point or cell data) written as Int32 instead of Float64, e.g. {"label", "aha"};
   /// their values must be integers in range.
   std::set<std::string> int32_fields;
+  /// Text written as an XML comment after the declaration (VTK and our reader skip it); the
+  /// tools put there the JSON of how the file was made. "--" is written "-\u002d" (valid in a
+  /// JSON string, not allowed inside an XML comment).
+  std::string comment;
 };
 
 /// VTK cell type numbers used in proheart.
