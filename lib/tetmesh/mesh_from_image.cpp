@@ -10,9 +10,7 @@
 #include "image/components.h"
 #include "image/morphology.h"
 #include "image/threshold.h"
-#include "surface/decimate.h"
-#include "surface/marching_cubes.h"
-#include "surface/smoothing.h"
+#include "surface/surface_from_mask.h"
 
 namespace proheart {
 
@@ -109,33 +107,27 @@ MeshFromImageResult mesh_from_image(const Labels3& labels, const Image3<float>& 
 
   // 3. cleanup
   if (params.closing_mm > 0) mask = closing(mask, params.closing_mm);
-  const Components comps = connected_components(mask, 6);
+  PROHEART_REQUIRE(params.connectivity == 6 || params.connectivity == 18 || params.connectivity == 26, "",
+                   "connectivity", "must be 6, 18 or 26, got " << params.connectivity);
+  const Components comps = connected_components(mask, params.connectivity);
   r.mask_components = comps.count;
   if (params.keep_largest && comps.count > 1) {
-    PROHEART_INFO("mask has " << comps.count << " 6-connected components: keeping the largest (--keep-all to keep all)");
-    mask = keep_largest_component(mask, 6);
+    PROHEART_INFO("mask has " << comps.count << " " << params.connectivity
+                              << "-connected components: keeping the largest (--keep-all to keep all)");
+    mask = keep_largest_component(mask, params.connectivity);
   }
   r.mask_voxels = count_nonzero(mask);
   done("cleanup");
 
   // 4-5. surface
-  r.surface = marching_cubes(mask);
-  r.marching_cubes_faces = r.surface.face_count();
-  if (params.smooth > 0) {
-    TaubinParams tp;
-    tp.iterations = params.smooth;
-    taubin_smooth(r.surface, tp);
-  }
-  done("marching_cubes");
-  if (params.decimate_faces > 0) {
-    DecimateParams dp;
-    dp.target_faces = params.decimate_faces;
-    DecimateResult d = decimate(r.surface, dp);
-    r.surface = std::move(d.mesh);
-    r.hausdorff_mm = d.hausdorff_mm;
-    r.mean_distance_mm = d.mean_distance_mm;
-  }
-  done("decimation");
+  SurfaceChainParams sp;
+  sp.smooth = params.smooth;
+  sp.decimate_faces = params.decimate_faces;
+  SurfaceChainResult sr = surface_from_mask(mask, sp, done);
+  r.surface = std::move(sr.surface);
+  r.marching_cubes_faces = sr.marching_cubes_faces;
+  r.hausdorff_mm = sr.hausdorff_mm;
+  r.mean_distance_mm = sr.mean_distance_mm;
 
   // 6. tetrahedra
   if (params.label_domain) {

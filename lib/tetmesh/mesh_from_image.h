@@ -2,8 +2,9 @@
 // The meshing path from an image to a tetrahedral myocardium (what mesh-from-image and the
 // Python mesh_from_image run before the anatomy stage):
 //   image -> [thick slices: shape-based interpolation] -> myocardium mask (labels or intensity
-//   range) -> cleanup (closing, largest 6-connected component) -> marching cubes -> Taubin
-//   smoothing -> decimation -> tetrahedra (CGAL Mesh_3, polyhedral or labelled-image domain).
+//   range) -> cleanup (closing, largest connected component) -> marching cubes -> Taubin
+//   smoothing -> decimation (surface/surface_from_mask.h) -> tetrahedra (CGAL Mesh_3, polyhedral
+//   or labelled-image domain).
 //
 // Thick slices (cine MRI, slices 8-10 mm apart, ~1.3 mm pixels): marching cubes on such a grid
 // gives a staircase of slice-high steps, and Mesh_3 then meets a surface with sharp 90-degree
@@ -46,7 +47,8 @@ struct MeshFromImageParams {
   bool threshold = false;
   double lo = 0, hi = 0;
   double closing_mm = 0;      ///< morphological closing radius (mm), 0 = none
-  bool keep_largest = true;   ///< keep the largest 6-connected component only
+  bool keep_largest = true;   ///< keep the largest connected component only
+  int connectivity = 6;       ///< of those components (6, 18 or 26)
   int smooth = 0;             ///< Taubin smoothing iterations of the surface (0 = none)
   int decimate_faces = 8000;  ///< faces after decimation (0 = none)
   bool label_domain = false;  ///< mesh the mask directly (labelled-image domain)
