@@ -116,4 +116,36 @@ Anatomy build_anatomy(const TetMesh& mesh, const Labels3* labels, const AnatomyP
   return an;
 }
 
+std::string choose_atlas_alignment(const std::string& align, const nlohmann::json& metadata,
+                                   const std::string& source, AtlasInput& atlas, AffineMap& stored) {
+  if (align == "auto") {
+    const nlohmann::json* m = &metadata;
+    for (const char* key : {"anatomy", "atlas", "alignment", "mesh_to_atlas"}) {
+      m = m->is_object() && m->contains(key) ? &(*m)[key] : nullptr;
+      if (!m) break;
+    }
+    // A zone image is aligned afresh unless it is the one the stored map was made for; fibre
+    // vectors alone are in the frame of the atlas aligned before.
+    const nlohmann::json* zones_file = metadata.is_object() && metadata.contains("anatomy") &&
+                                               metadata["anatomy"].is_object() &&
+                                               metadata["anatomy"].contains("atlas") &&
+                                               metadata["anatomy"]["atlas"].is_object() &&
+                                               metadata["anatomy"]["atlas"].contains("zones_file")
+                                           ? &metadata["anatomy"]["atlas"]["zones_file"]
+                                           : nullptr;
+    const bool same_atlas = !atlas.zones || (zones_file && zones_file->is_string() &&
+                                              zones_file->get<std::string>() == atlas.zones_source);
+    if (m && same_atlas) {
+      stored = affine_map_from_json(*m, source, "/metadata/anatomy/atlas/alignment/mesh_to_atlas");
+      atlas.mesh_to_atlas = &stored;
+      return "stored atlas alignment";
+    }
+    atlas.align.method = AlignMethod::rigid_scale;
+  } else {
+    atlas.align.method = parse_align_method(align);
+  }
+  atlas.mesh_to_atlas = nullptr;
+  return to_string(atlas.align.method) + " alignment";
+}
+
 }  // namespace proheart

@@ -39,6 +39,17 @@ struct AtlasInput {
   bool empty() const { return !zones && !vectors; }
 };
 
+/// The tools' --align: "auto" takes the mesh -> atlas map an earlier atlas step stored in a
+/// model's metadata (/anatomy/atlas/alignment/mesh_to_atlas: `stored` receives it and
+/// atlas.mesh_to_atlas points at it) when it applies — fibre vectors alone (they are in the
+/// frame of the atlas aligned before), or the same zone image (/anatomy/atlas/zones_file) —
+/// and otherwise aligns by rigid+scale; set atlas.zones and zones_source before the call.
+/// "rigid+scale", "affine" and "none" set atlas.align.method. `source`: the model's file, for
+/// messages. Returns how the atlas is aligned, for the tools' lines ("stored atlas alignment",
+/// "rigid+scale alignment").
+std::string choose_atlas_alignment(const std::string& align, const nlohmann::json& metadata,
+                                   const std::string& source, AtlasInput& atlas, AffineMap& stored);
+
 /// For a model meshed from an interpolated short-axis stack (report.base_slice >= 0): the base is
 /// the basal slice's face, where the cavity is open, and the long axis runs from the base's
 /// centre to the apex (a round, dilated LV has no clear principal axis). Sets the base plane and

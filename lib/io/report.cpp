@@ -185,13 +185,14 @@ TruthComparison compare_with_phantom_truth(const MotionAnalysis& a, const nlohma
     const auto& lz = need(geo, "levels_ed_local_z_mm", "geometry/");
     std::vector<std::pair<std::string, double>> levels;
     for (const char* n : {"apex", "equator", "base"}) levels.emplace_back(n, need(lz, n, "geometry/levels_ed_local_z_mm/").get<double>());
-    // Truth per analysis frame (matched by time).
+    // Truth per analysis frame, matched by time within 1 us: a NIfTI stores its frame interval
+    // in float32 (1000/6 ms comes back 166.66667175 ms), far below any frame interval.
     const std::size_t T = a.times_ms.size();
     std::vector<const nlohmann::json*> tf(T, nullptr);
     for (const auto& f : frames) {
       const double t = need(f, "time_ms", "frames[]/").get<double>();
       for (std::size_t k = 0; k < T; ++k)
-        if (std::abs(t - a.times_ms[k]) < 1e-6) tf[k] = &f;
+        if (std::abs(t - a.times_ms[k]) < 1e-3) tf[k] = &f;
     }
     for (std::size_t k = 0; k < T; ++k)
       PROHEART_REQUIRE(tf[k], file, "frames", "no truth frame at t = " << a.times_ms[k] << " ms (frame " << k << " of the series)");

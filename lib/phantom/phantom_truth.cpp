@@ -8,6 +8,8 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "phantom/phantom_atlas.h"
+#include "surface/surface_io.h"
 
 namespace proheart {
 
@@ -88,20 +90,31 @@ nlohmann::json phantom_truth_json(const Phantom& ph, const std::vector<double>& 
   return j;
 }
 
-void write_obj(const TriMesh& mesh, const std::filesystem::path& path) {
-  AtomicFile file(path);
-  {
-    std::FILE* f = std::fopen(file.temp_path().c_str(), "w");
-    PROHEART_REQUIRE(f, path.string(), "", "cannot open for writing");
-    std::fprintf(f, "# proheart phantom surface, world mm\n");
-    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
-      std::fprintf(f, "v %.10g %.10g %.10g\n", mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
-    for (Eigen::Index i = 0; i < mesh.F.rows(); ++i)
-      std::fprintf(f, "f %d %d %d\n", mesh.F(i, 0) + 1, mesh.F(i, 1) + 1, mesh.F(i, 2) + 1);
-    const bool ok = std::ferror(f) == 0;
-    PROHEART_REQUIRE(std::fclose(f) == 0 && ok, path.string(), "", "write failed");
+std::vector<Points> phantom_displacements(const Phantom& ph, const Points& X, const std::vector<double>& times_ms) {
+  std::vector<Points> out;
+  out.reserve(times_ms.size());
+  for (double t : times_ms) {
+    Points u(X.rows(), 3);
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      const Vec3 x = X.row(i).transpose();
+      u.row(i) = (ph.forward(x, t) - x).transpose();
+    }
+    out.push_back(std::move(u));
   }
-  file.commit();
+  return out;
+}
+
+nlohmann::json atlas_zone_truth_json(const Labels3& zones) {
+  std::vector<double> ml(kAtlasZoneCount + 1, 0.0);
+  const double voxel_ml = zones.geometry().voxel_volume() / 1000;
+  for (std::size_t n = 0; n < zones.size(); ++n)
+    if (zones[n] >= 1 && zones[n] <= kAtlasZoneCount) ml[static_cast<std::size_t>(zones[n])] += voxel_ml;
+  nlohmann::json names = nlohmann::json::object(), volumes = nlohmann::json::object();
+  for (int z = 1; z <= kAtlasZoneCount; ++z) {
+    names[std::to_string(z)] = atlas_zone_name(z);
+    volumes[std::to_string(z)] = ml[static_cast<std::size_t>(z)];
+  }
+  return {{"zone_names", names}, {"zone_voxel_volume_ml", volumes}};
 }
 
 nlohmann::json write_phantom_surfaces(const Phantom& ph, double t, const std::filesystem::path& dir,
@@ -110,7 +123,7 @@ nlohmann::json write_phantom_surfaces(const Phantom& ph, double t, const std::fi
   nlohmann::json files;
   auto put = [&](const std::string& name, const TriMesh& m) {
     const std::string fname = prefix + "_" + name + ".obj";
-    write_obj(m, dir / fname);
+    write_surface(m, dir / fname);
     files[name] = fname;
   };
   const bool with_rv = !ph.params().lv_only;

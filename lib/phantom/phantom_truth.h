@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "image/image3.h"
 #include "phantom/phantom.h"
 #include "phantom/phantom_surfaces.h"
 
@@ -20,9 +21,13 @@ namespace proheart {
 /// time, and over the frames), ED and ES frames (ES frame = the frame of smallest LV volume).
 nlohmann::json phantom_truth_json(const Phantom& ph, const std::vector<double>& times_ms);
 
-/// Writes a mesh as Wavefront OBJ (v/f lines, 1-based), atomically. (lib/surface's surface_io
-/// had not landed when this was written.)
-void write_obj(const TriMesh& mesh, const std::filesystem::path& path);
+/// The phantom's exact displacement u(X, t) = forward(X, t) - X of the points `X` (#N by 3, world
+/// mm) at each of `times_ms`: the motion of a model's nodes (make-phantom --motion-of).
+std::vector<Points> phantom_displacements(const Phantom& ph, const Points& X, const std::vector<double>& times_ms);
+
+/// The atlas part of truth.json for a zone image: zone names and voxel volumes (mL) of zones
+/// 1..kAtlasZoneCount.
+nlohmann::json atlas_zone_truth_json(const Labels3& zones);
 
 /// Writes lv_endo, rv_endo, epi, base (myocardium-outward) and the closed cavities lv_cavity,
 /// rv_cavity at time t to `dir/<prefix>_<name>.obj`; returns {name: file name}.
