@@ -3,6 +3,8 @@
 # module has headers only). Sources are globbed so a new file needs no edit here. Every module
 # links the module before it in PROHEART_MODULES, so a module sees all modules above it.
 #
+# DEPS (third-party libraries) are linked PRIVATE, CGAL too: a module's headers never include them.
+#
 # CGAL_SOURCES (the few translation units that instantiate CGAL's heavy templates) go into a
 # separate library proheart_NAME_cgal, linked by the tools and by this module's tests only, so
 # that building the other modules and their tests never compiles CGAL.
@@ -28,13 +30,20 @@ function(proheart_module name)
   if(previous)
     target_link_libraries(${target} ${scope} ${previous})
   endif()
+  # Third-party libraries (HDF5, nifti, GDCM, OpenCV, zlib) stay PRIVATE: their headers are
+  # visible only inside the module that wraps them, so an include of one anywhere else fails to
+  # compile (static libraries still pass them on to the link).
   if(ARG_DEPS)
-    target_link_libraries(${target} ${scope} ${ARG_DEPS})
+    if(sources)
+      target_link_libraries(${target} PRIVATE ${ARG_DEPS})
+    else()
+      target_link_libraries(${target} INTERFACE ${ARG_DEPS})
+    endif()
   endif()
   set_property(GLOBAL PROPERTY PROHEART_LAST_MODULE ${target})
   if(cgal_sources)
     add_library(${target}_cgal STATIC ${cgal_sources})
-    target_link_libraries(${target}_cgal PUBLIC ${target} CGAL::CGAL)
+    target_link_libraries(${target}_cgal PUBLIC ${target} PRIVATE CGAL::CGAL)
     set_property(GLOBAL APPEND PROPERTY PROHEART_CGAL_LIBRARIES ${target}_cgal)
   endif()
 endfunction()

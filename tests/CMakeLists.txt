@@ -30,6 +30,11 @@ foreach(m IN LISTS PROHEART_MODULES)
       # velocity tests on its box (lib/phantom).
       target_link_libraries(test_${m} PRIVATE proheart_phantom)
     endif()
+    if(m STREQUAL "image")
+      # The DICOM tests write their own files with GDCM (third-party libraries are private to
+      # the modules that wrap them, so a test that uses one says so).
+      target_link_libraries(test_${m} PRIVATE proheart_gdcm)
+    endif()
     if(m STREQUAL "segmentation")
       # Segmentation is measured on the phantom's exact truth and read back through the model
       # and series files (lib/phantom, lib/io come after it in the module order).
@@ -39,3 +44,4 @@ foreach(m IN LISTS PROHEART_MODULES)
                          PROPERTIES LABELS ${m})
   endif()
 endforeach()
+
