@@ -45,3 +45,13 @@ foreach(m IN LISTS PROHEART_MODULES)
   endif()
 endforeach()
 
+# The "Sample runs" of every tool's header run as smoke tests (label smoke), so the documented
+# commands cannot rot: tests/sample_runs.py parses and runs them in build/sample_runs/<tool>/.
+file(GLOB tool_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/*.cpp)
+foreach(src IN LISTS tool_sources)
+  get_filename_component(tool ${src} NAME_WE)
+  add_test(NAME sample_runs.${tool}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sample_runs.py ${src}
+                   --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --work ${PROJECT_BINARY_DIR}/sample_runs/${tool})
+  set_tests_properties(sample_runs.${tool} PROPERTIES LABELS smoke)
+endforeach()

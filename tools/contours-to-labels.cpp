@@ -15,15 +15,12 @@
 //
 // Sample runs:
 //   contours-to-labels ../shared/data/sunnybrook-SCD0000301/dicom \
-//       ../shared/data/sunnybrook-SCD0000301/contours -o /tmp/scd301-labels
-//   contours-to-labels DICOM_DIR CONTOURS_DIR -o out -q
-//   mesh-from-image /tmp/scd301-labels/labels_phase19.nii.gz --labels 2 --lv-label 1 --out /tmp/m
+//       ../shared/data/sunnybrook-SCD0000301/contours -o scd301-labels      (not run: data outside the repo)
+//   mesh-from-image scd301-labels/labels_phase19.nii.gz --labels 2 --lv-label 1 -o m   (not run: needs the above)
 //
 // Prints one line per phase (volumes). Exit status: 0 done, 2 bad input (a folder that is not one
 // DICOM series, a contour file with garbage, no or too few points, an image number not in the
 // series, an output folder that is an input); nothing is written then.
-
-#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <filesystem>
@@ -37,24 +34,21 @@
 #include "image/contours.h"
 #include "image/image_io.h"
 #include "io/report.h"
-#include "tool_main.h"
+#include "cli.h"
 
 namespace fs = std::filesystem;
 using namespace proheart;
 
 int main(int argc, char** argv) {
-  CLI::App app{"Label images (0 background, 1 LV cavity, 2 LV myocardium) on a DICOM series' grid from "
-               "Sunnybrook expert contour files, one per contoured phase, with their volumes",
-               "contours-to-labels"};
+  cli::Tool tool{"contours-to-labels", "Label images (0 background, 1 LV cavity, 2 LV myocardium) on a DICOM series' grid from "
+               "Sunnybrook expert contour files, one per contoured phase, with their volumes"};
   std::string dicom_dir, contour_dir, out_dir;
-  app.add_option("DICOM_DIR", dicom_dir, "Folder of the DICOM series the contours were drawn on")->required();
-  app.add_option("CONTOUR_DIR", contour_dir,
-                 "Folder of contour files IM-<s>-<n>-icontour-<who>.txt (endo) and -ocontour- (epi), searched "
-                 "recursively")
-      ->required();
-  app.add_option("-o,--out", out_dir, "Output folder (created)")->required();
+  tool.input("dicom_dir", dicom_dir, "Folder of the DICOM series the contours were drawn on");
+  tool.input("contour_dir", contour_dir,
+             "Folder of contour files IM-<s>-<n>-icontour-<who>.txt (endo) and -ocontour- (epi), searched recursively");
+  tool.output(out_dir, "Output folder (created)");
 
-  return tool_main(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     const fs::path out(out_dir);
     std::error_code ec;
     for (const fs::path in : {fs::path(dicom_dir), fs::path(contour_dir)})
@@ -112,7 +106,10 @@ int main(int argc, char** argv) {
                                {"points", c.pixels.size()}});
 
     create_output_folder(out);
-    for (std::size_t n = 0; n < phases.size(); ++n) write_image(phases[n].labels, out / names[n]);
+    j["made_by"] = tool.record();
+    NiftiWriteOptions how_made;
+    how_made.comment = j["made_by"].dump();
+    for (std::size_t n = 0; n < phases.size(); ++n) write_image(phases[n].labels, out / names[n], how_made);
     write_json_file(j, out / "contours.json");  // last: its presence says the folder is complete
     for (std::size_t n = 0; n < phases.size(); ++n) {
       const auto& p = phases[n];

@@ -19,14 +19,16 @@
 // (contours.json, contours.csv, an HTML section) and overlays contours_slice_KK.png.
 //
 // Sample runs:
-//   heart-report heart.h5 motion.h5 --out report
-//   heart-report heart.h5 motion.h5 --out report --truth phantom/truth.json
-//   heart-report heart.h5 motion.h5 --out report --levels 0.25 0.75 --twist-surface lv_endo
-//   heart-report lv.h5 seg/series.h5 --out report --dicom SCD0000301/dicom --contours SCD0000301/contours
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --decimate-faces 3000 --cell-size 6
+//       --facet-size 6 --facet-distance 1 -o m                        (a coarse heart, ~7k tets)
+//   make-phantom -o motion --modality labels --frames 6 --spacing 3 3 3 --no-surfaces --motion-of m/heart.h5
+//   heart-report m/heart.h5 motion/series.h5 -o report
+//   heart-report m/heart.h5 motion/series.h5 -o report-truth --truth motion/truth.json
+//   heart-report m/heart.h5 motion/series.h5 -o report-levels --levels 0.25 0.75 --twist-surface lv_endo
+//   heart-report lv.h5 seg/series.h5 -o report --dicom SCD0000301/dicom --contours SCD0000301/contours
+//       (not run: the Sunnybrook case of ../shared/data, README "Scanner data")
 //
 // Exit status: 0 done, 2 bad input (node counts differ, no lv_endo, a single frame, ...).
-
-#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -44,54 +46,43 @@
 #include "io/heart_model_io.h"
 #include "io/report.h"
 #include "io/time_series.h"
-#include "tool_main.h"
+#include "cli.h"
 
 namespace fs = std::filesystem;
 using namespace proheart;
 
 int main(int argc, char** argv) {
-  CLI::App app{"Cardiac function report (volumes, EF, twist, radial contraction, thickness, strain) of a "
-               "heart model's motion",
-               "heart-report"};
+  cli::Tool tool{"heart-report", "Cardiac function report (volumes, EF, twist, radial contraction, thickness, strain) of a "
+               "heart model's motion"};
   std::string model_path, series_path, out_dir, truth_path;
   std::vector<double> levels{1.0 / 3.0, 2.0 / 3.0};
   std::string twist_surface = "epi", radial_surface = "lv_endo";
   double min_radius_fraction = 0.05;
   bool no_strain = false, no_thickness = false;
-  app.add_option("model", model_path, "Heart model (.h5) with surfaces lv_endo [, rv_endo, epi] and AHA labels")
-      ->required();
-  app.add_option("series", series_path, "Time series (.h5) of node displacements of that model (>= 2 frames)")
-      ->required();
-  app.add_option("-o,--out", out_dir, "Output folder (created if missing)")->required();
-  app.add_option("--truth", truth_path, "Phantom ground truth (truth.json from make-phantom): print errors");
-  app.add_option("--levels", levels,
+  tool.input("model", model_path, "Heart model (.h5) with surfaces lv_endo [, rv_endo, epi] and AHA labels");
+  tool.input("series", series_path, "Time series (.h5) of node displacements of that model (>= 2 frames)");
+  tool.output(out_dir, "Output folder (created if missing)");
+  tool.option("--truth", truth_path, "Phantom ground truth (truth.json from make-phantom): print errors");
+  tool.option("--levels", levels,
                  "Level bounds on the axial coordinate (0 base, 1 apex): base|equator and equator|apex")
-      ->expected(2)
-      ->capture_default_str();
-  app.add_option("--twist-surface", twist_surface, "Surface of the headline twist: epi, lv_endo, rv_endo, myocardium")
-      ->capture_default_str();
-  app.add_option("--radial-surface", radial_surface, "Surface of the headline radial contraction")
-      ->capture_default_str();
-  app.add_option("--min-radius", min_radius_fraction,
+      ->expected(2);
+  tool.option("--twist-surface", twist_surface, "Surface of the headline twist")
+      ->check(CLI::IsMember({"epi", "lv_endo", "rv_endo", "myocardium"}));
+  tool.option("--radial-surface", radial_surface, "Surface of the headline radial contraction");
+  tool.option("--min-radius", min_radius_fraction,
                  "Points closer to the axis than this fraction of the base-apex length are left out of rotation")
-      ->capture_default_str();
-  app.add_flag("--no-strain", no_strain, "Skip the strain");
-  app.add_flag("--no-thickness", no_thickness, "Skip the wall thickness");
+      ->check(CLI::Range(0.0, 1.0));
+  tool.flag("--no-strain", no_strain, "Skip the strain");
+  tool.flag("--no-thickness", no_thickness, "Skip the wall thickness");
   std::string dicom_dir, contours_dir;
-  auto* o_dicom = app.add_option("--dicom", dicom_dir, "DICOM cine folder the --contours were drawn on (and the overlays' images)");
-  auto* o_contours = app.add_option("--contours", contours_dir, "Expert contours (Sunnybrook text files, searched recursively)");
+  auto* o_dicom = tool.option("--dicom", dicom_dir, "DICOM cine folder the --contours were drawn on (and the overlays' images)");
+  auto* o_contours = tool.option("--contours", contours_dir, "Expert contours (Sunnybrook text files, searched recursively)");
   o_contours->needs(o_dicom);
   o_dicom->needs(o_contours);
 
-  return tool_main(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     // 1. Effective options.
-    nlohmann::json options = {{"model", model_path},           {"series", series_path},
-                              {"out", out_dir},                {"truth", truth_path},
-                              {"levels", levels},              {"twist_surface", twist_surface},
-                              {"radial_surface", radial_surface}, {"min_radius_fraction", min_radius_fraction},
-                              {"strain", !no_strain},          {"thickness", !no_thickness},
-                              {"dicom", dicom_dir},            {"contours", contours_dir}};
-    PROHEART_DEBUG("heart-report options: " << options.dump());
+    const nlohmann::json options = tool.record();
 
     // 2. Inputs.
     check_output_folder(out_dir);  // before the work, not after it
@@ -162,7 +153,7 @@ int main(int argc, char** argv) {
     HeartReportOptions o;
     o.inputs = {{"Model", model_path}, {"Series", series_path}, {"Frames", std::to_string(a.times_ms.size())}};
     if (!truth_path.empty()) o.inputs.push_back({"Truth", truth_path});
-    o.metadata = {{"tool", "heart-report"}, {"proheart_version", version()}, {"options", options},
+    o.metadata = {{"tool", "heart-report"}, {"proheart_version", version()}, {"made_by", options},
                   {"model_metadata", model.metadata}, {"series_metadata", series.metadata}};
     if (!truth_path.empty()) {
       o.truth = &truth;
@@ -181,9 +172,7 @@ int main(int argc, char** argv) {
       cj["dicom"] = dicom_dir;
       cj["contours"] = contours_dir;
       o.extra_json["expert_contours"] = cj;
-      AtomicFile f(dir / "contours.json");
-      std::ofstream(f.temp_path()) << cj.dump(2) << '\n';
-      f.commit();
+      write_json_file(cj, dir / "contours.json");
       for (const auto& p : cc.phases)
         std::printf("heart-report: %s contours at phase %d: mean distance %.2f mm over %d of %d slices (largest Hausdorff %.2f mm)\n",
                     contour_kind_name(p.kind), p.phase + 1, p.mean_mm, p.slices_with_model, p.slices, p.max_hausdorff_mm);

@@ -4,17 +4,16 @@
 // overlays the image in ParaView and 3D Slicer.
 //
 // Sample runs:
-//   image-threshold heart.nii.gz mask.nii.gz --otsu
-//   image-threshold heart.nii.gz mask.nii.gz --value 150 --keep-largest --fill-holes
-//   image-threshold labels.nii.gz lv.nii.gz --range 2 2
-//   image-threshold ct.nii.gz body.nii.gz --otsu --bins 512 --keep-largest --connectivity 6
-//   image-threshold cine_dicom/ ed_mask.nii.gz --otsu --frame 19   (a DICOM folder, frame 19)
+//   image-threshold sample_data/static/image.nii.gz -o mask.nii.gz --otsu
+//   image-threshold sample_data/static/image.nii.gz -o mask.nii.gz --value 150 --fill-holes
+//   image-threshold sample_data/static/labels.nii.gz -o lv.nii.gz --range 2 2 --keep-all
+//   image-threshold sample_data/static/image.nii.gz -o body.nii.gz --otsu --bins 512 --connectivity 26
+//   image-threshold sample_data/cine/image.nii.gz -o es_mask.nii.gz --otsu --frame 4
+//   image-threshold cine_dicom/ -o ed_mask.nii.gz --otsu --frame 19   (not run: a DICOM cine folder, frame 19)
 //
 // Prints one line: the method and threshold, the voxels in the image and in the mask, and what
 // the component steps did. Exit status: 0 done, 2 bad input (unreadable image, no or several
 // methods, lo > hi, an image with one value for Otsu, output = input); no output is left then.
-
-#include <CLI/CLI.hpp>
 
 #include <filesystem>
 #include <iostream>
@@ -26,7 +25,7 @@
 #include "image/components.h"
 #include "image/image_io.h"
 #include "image/threshold.h"
-#include "tool_main.h"
+#include "cli.h"
 
 namespace fs = std::filesystem;
 using namespace proheart;
@@ -38,8 +37,7 @@ struct Options {
   std::vector<double> value, range;
   bool otsu = false;
   int bins = 256;
-  bool keep_largest = false, fill = false;
-  int connectivity = 26;
+  cli::MaskCleanup cleanup;
   int frame = -1;  ///< frame of a 4D input; -1: the input must be 3D
 };
 
@@ -69,38 +67,26 @@ Mask3 threshold(const Image3<T>& img, const Options& o, std::ostringstream& how)
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Binary mask (0/1, uint8) of a 3D image by threshold, range or Otsu; optionally the "
-               "largest component with holes filled",
-               "image-threshold"};
+  cli::Tool tool{"image-threshold",
+                 "Binary mask (0/1, uint8) of a 3D image by threshold, range or Otsu, cleaned to its largest "
+                 "component (holes filled on request)"};
   Options o;
-  app.add_option("input", o.in, "Input 3D image (.nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder")->required();
-  app.add_option("--frame", o.frame, "Frame to read from a 4D image or DICOM folder (0-based; default: the image must be 3D)")->check(CLI::NonNegativeNumber);
-  app.add_option("output", o.out, "Output mask (uint8 0/1, same grid; format from the extension)")->required();
-  auto* value = app.add_option("--value", o.value, "Mask = voxels >= T")->expected(1);
-  auto* range = app.add_option("--range", o.range, "Mask = voxels with LO <= value <= HI")->expected(2);
-  auto* otsu = app.add_flag("--otsu", o.otsu, "Mask = voxels >= Otsu's threshold");
+  tool.input("input", o.in, "Input 3D image (.nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder");
+  tool.output(o.out, "Output mask (uint8 0/1, same grid; format from the extension)");
+  tool.frame(o.frame);
+  auto* value = tool.option("--value", o.value, "Mask = voxels >= T")->expected(1);
+  auto* range = tool.option("--range", o.range, "Mask = voxels with LO <= value <= HI")->expected(2);
+  auto* otsu = tool.flag("--otsu", o.otsu, "Mask = voxels >= Otsu's threshold");
   value->excludes(range)->excludes(otsu);
   range->excludes(otsu);
-  app.add_option("--bins", o.bins, "Histogram bins for --otsu (integer images with a smaller range use one bin per value)")
-      ->capture_default_str()
+  tool.option("--bins", o.bins, "Histogram bins for --otsu (integer images with a smaller range use one bin per value)")
       ->check(CLI::Range(2, 1 << 20));
-  app.add_flag("--keep-largest", o.keep_largest, "Keep only the largest connected component");
-  app.add_flag("--fill-holes", o.fill, "Fill background regions not connected to the grid border");
-  app.add_option("--connectivity", o.connectivity,
-                 "Foreground connectivity for --keep-largest and --fill-holes (the background uses the "
-                 "complementary one: 26 <-> 6, 18 -> 6)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({6, 18, 26}));
+  tool.mask_cleanup(o.cleanup);
 
-  return tool_main(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     PROHEART_REQUIRE(o.value.size() + o.range.size() / 2 + (o.otsu ? 1 : 0) == 1, "",
                      "--value/--range/--otsu", "give exactly one of --value T, --range LO HI, --otsu");
     require_not_an_input(o.out, {o.in});
-    PROHEART_DEBUG("image-threshold: input " << o.in << ", output " << o.out << ", method "
-                                             << (o.otsu ? "otsu" : !o.range.empty() ? "range" : "value")
-                                             << ", bins " << o.bins << ", keep-largest " << o.keep_largest
-                                             << ", fill-holes " << o.fill << ", connectivity " << o.connectivity
-                                             << ", frame " << o.frame);
     const ImageInfo info = read_image_info(o.in);
     std::ostringstream how;
     Mask3 mask;
@@ -118,17 +104,19 @@ int main(int argc, char** argv) {
     }
     const std::size_t thresholded = count_nonzero(mask);
     std::ostringstream post;
-    if (o.keep_largest) {
-      const Components c = connected_components(mask, o.connectivity);
-      mask = keep_largest_component(mask, o.connectivity);
-      post << ", largest of " << c.count << " components (" << o.connectivity << "-connected)";
+    if (o.cleanup.keep_largest) {
+      const Components c = connected_components(mask, o.cleanup.connectivity);
+      mask = keep_largest_component(mask, o.cleanup.connectivity);
+      post << ", largest of " << c.count << " components (" << o.cleanup.connectivity << "-connected)";
     }
-    if (o.fill) {
+    if (o.cleanup.fill_holes) {
       const std::size_t before = count_nonzero(mask);
-      mask = fill_holes(mask, o.connectivity);
+      mask = fill_holes(mask, o.cleanup.connectivity);
       post << ", " << count_nonzero(mask) - before << " hole voxels filled";
     }
-    write_image(mask, o.out);
+    NiftiWriteOptions how_made;
+    how_made.comment = tool.record().dump();  // NIfTI outputs say how they were made
+    write_image(mask, o.out, how_made);
     std::cout << "image-threshold: " << how.str() << ": " << thresholded << " of " << mask.size()
               << " voxels" << post.str() << " -> " << count_nonzero(mask) << " voxels in " << o.out << '\n';
     return 0;

@@ -17,17 +17,16 @@
 //                        times (the exact input of heart-report; truth.json is its truth)
 //
 // Sample runs:
-//   make-phantom --out /tmp/ph --static --spacing 1.5 1.5 1.5
-//   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
-//   make-phantom --out /tmp/spect --modality spect --spacing 4.5 4.5 4.5 --frames 8
-//   make-phantom --out /tmp/p2 --params my_heart.json --static --time 370   (ES)
-//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out /tmp/m
-//   make-phantom --out /tmp/motion --modality labels --frames 20 --motion-of /tmp/m/heart.h5
-//   make-phantom --out /tmp/atlas --modality labels --static --spacing 2 2 2 --atlas --no-surfaces
+//   make-phantom -o ph --static --spacing 3 3 3
+//   make-phantom -o cine --modality mri --spacing 3 3 8 --frames 6 --snr 25 --seed 3 --no-surfaces
+//   make-phantom -o spect --modality spect --spacing 4.5 4.5 4.5 --frames 4 --no-surfaces
+//   make-phantom -o es --params sample_data/scenes/phantom_params.json --static --time 370 --no-surfaces
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --decimate-faces 3000 --cell-size 6
+//       --facet-size 6 --facet-distance 1 -o m                        (a coarse heart, ~7k tets)
+//   make-phantom -o motion --modality labels --frames 6 --spacing 3 3 3 --no-surfaces --motion-of m/heart.h5
+//   make-phantom -o atlas --modality labels --static --spacing 2 2 2 --atlas --no-surfaces
 //
 // Exit status 2 on bad input (unknown or impossible parameters, bad options).
-
-#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -41,12 +40,13 @@
 #include "core/log.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
+#include "io/report.h"
 #include "io/time_series.h"
 #include "phantom/phantom.h"
 #include "phantom/phantom_atlas.h"
 #include "phantom/phantom_render.h"
 #include "phantom/phantom_truth.h"
-#include "tool_main.h"
+#include "cli.h"
 
 namespace {
 std::int16_t round_to_int16(float v) {
@@ -61,47 +61,45 @@ proheart::Image3<std::int16_t> round_to_int16(const proheart::Image3<float>& img
 
 int main(int argc, char** argv) {
   using namespace proheart;
-  CLI::App app{"Render the analytic moving biventricular heart phantom with its ground truth"};
+  cli::Tool tool{"make-phantom", "Render the analytic moving biventricular heart phantom with its ground truth"};
   std::string out_dir, params_file, modality_name = "mri";
   std::vector<double> spacing{1.5, 1.5, 1.5};
   int frames = 10, supersampling = 2, seed = 1;
   bool is_static = false, no_surfaces = false, int16 = false;
   double snr = -1, time_ms = 0, margin = 10, psf = -1, bias = -1, surface_edge = 1.5;
-  app.add_option("-o,--out", out_dir, "Output folder (created if missing)")->required();
-  app.add_option("-p,--params", params_file, "Phantom parameter JSON (missing keys keep defaults)")
+  tool.output(out_dir, "Output folder (created if missing)");
+  tool.option("-p,--params", params_file, "Phantom parameter JSON (missing keys keep defaults)")
       ->check(CLI::ExistingFile);
-  app.add_option("-m,--modality", modality_name, "Intensity modality: mri, spect or labels")
+  tool.option("-m,--modality", modality_name, "Intensity modality: mri, spect or labels")
       ->check(CLI::IsMember({"mri", "spect", "labels"}));
-  app.add_option("-s,--spacing", spacing, "Voxel spacing X Y Z (mm)")->expected(3);
-  app.add_option("-f,--frames", frames, "Number of frames over one cycle (4D)")->check(CLI::Range(1, 1000));
-  app.add_flag("--static", is_static, "One 3D frame at --time instead of a 4D sequence");
-  app.add_option("-t,--time", time_ms, "Time (ms) of the --static frame (0 = ED)");
-  app.add_option("--snr", snr, "Signal-to-noise ratio (reference intensity / noise sigma); 0 = no noise "
+  tool.option("-s,--spacing", spacing, "Voxel spacing X Y Z (mm)")->expected(3);
+  tool.option("-f,--frames", frames, "Number of frames over one cycle (4D)")->check(CLI::Range(1, 1000));
+  tool.flag("--static", is_static, "One 3D frame at --time instead of a 4D sequence");
+  tool.option("-t,--time", time_ms, "Time (ms) of the --static frame (0 = ED)");
+  tool.option("--snr", snr, "Signal-to-noise ratio (reference intensity / noise sigma); 0 = no noise "
                                "(default: 20 mri, 10 spect)");
-  app.add_option("--seed", seed, "Noise seed (deterministic)");
-  app.add_option("--supersampling", supersampling, "Sub-samples per voxel axis (partial volume)")
+  tool.option("--seed", seed, "Noise seed (deterministic)");
+  tool.option("--supersampling", supersampling, "Sub-samples per voxel axis (partial volume)")
       ->check(CLI::Range(1, 8));
-  app.add_option("--psf", psf, "Point-spread Gaussian sigma (mm) (default: 0.7 mri, 5 spect)");
-  app.add_option("--bias", bias, "Bias field amplitude (default: 0.1 mri, 0 spect)");
-  app.add_option("--margin", margin, "Margin (mm) around the ED heart");
-  app.add_option("--surface-edge", surface_edge, "Edge length (mm) of the truth surface meshes");
-  app.add_flag("--no-surfaces", no_surfaces, "Do not write the truth surfaces");
+  tool.option("--psf", psf, "Point-spread Gaussian sigma (mm) (default: 0.7 mri, 5 spect)");
+  tool.option("--bias", bias, "Bias field amplitude (default: 0.1 mri, 0 spect)");
+  tool.option("--margin", margin, "Margin (mm) around the ED heart");
+  tool.option("--surface-edge", surface_edge, "Edge length (mm) of the truth surface meshes");
+  tool.flag("--no-surfaces", no_surfaces, "Do not write the truth surfaces");
   std::string motion_of;
-  app.add_option("--motion-of", motion_of,
+  tool.option("--motion-of", motion_of,
                  "Heart model (.h5) meshed from the ED frame: write series.h5 with the phantom's exact "
                  "motion of its nodes")
       ->check(CLI::ExistingFile);
   bool atlas = false;
   double atlas_alpha_endo = 60, atlas_alpha_epi = -60;
-  app.add_flag("--atlas", atlas, "Also write the synthetic atlas at ED: atlas_zones.nii.gz and atlas_fibres.nii.gz");
-  app.add_option("--atlas-alpha-endo", atlas_alpha_endo, "Helix angle of the atlas fibres at the endocardium (degrees)")
-      ->capture_default_str();
-  app.add_option("--atlas-alpha-epi", atlas_alpha_epi, "Helix angle of the atlas fibres at the epicardium (degrees)")
-      ->capture_default_str();
-  app.add_flag("--int16", int16, "Round intensities to integers: int16 voxels for --static, "
+  tool.flag("--atlas", atlas, "Also write the synthetic atlas at ED: atlas_zones.nii.gz and atlas_fibres.nii.gz");
+  tool.option("--atlas-alpha-endo", atlas_alpha_endo, "Helix angle of the atlas fibres at the endocardium (degrees)");
+  tool.option("--atlas-alpha-epi", atlas_alpha_epi, "Helix angle of the atlas fibres at the epicardium (degrees)");
+  tool.flag("--int16", int16, "Round intensities to integers: int16 voxels for --static, "
                                  "integer-valued float32 for 4D (smaller files)");
 
-  return tool_main(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     namespace fs = std::filesystem;
     // 1. Parameters.
     const PhantomParams params = params_file.empty() ? PhantomParams{} : read_phantom_params(params_file);
@@ -126,7 +124,8 @@ int main(int argc, char** argv) {
                               {"supersampling", rp.supersampling}, {"psf_sigma_mm", rp.psf_sigma_mm},
                               {"bias_amplitude", rp.bias_amplitude}, {"margin_mm", margin},
                               {"surface_edge_mm", surface_edge}, {"int16", int16}};
-    PROHEART_DEBUG("make-phantom options: " << options.dump());
+    NiftiWriteOptions how_made;
+    how_made.comment = tool.record().dump();
     const fs::path out(out_dir);
     if (!params_file.empty()) {
       require_not_an_input(out / "truth.json", {params_file});
@@ -139,11 +138,11 @@ int main(int argc, char** argv) {
     const fs::path labels_path = out / "labels.nii.gz", image_path = out / "image.nii.gz";
     Stopwatch sw;
     if (is_static) {
-      write_image(render_phantom_labels(ph, geom, time_ms), labels_path);
+      write_image(render_phantom_labels(ph, geom, time_ms), labels_path, how_made);
       if (rp.modality != PhantomModality::labels) {
         const Image3<float> img = render_phantom_image(ph, geom, time_ms, rp);
-        if (int16) write_image(round_to_int16(img), image_path);
-        else write_image(img, image_path);
+        if (int16) write_image(round_to_int16(img), image_path, how_made);
+        else write_image(img, image_path, how_made);
       }
     } else {
       Sequence4 lab;
@@ -154,13 +153,13 @@ int main(int argc, char** argv) {
         for (std::size_t n = 0; n < l.size(); ++n) f[n] = static_cast<float>(l[n]);
         lab.frames.push_back(std::move(f));
       }
-      write_sequence(lab, labels_path);
+      write_sequence(lab, labels_path, how_made);
       if (rp.modality != PhantomModality::labels) {
         Sequence4 seq = render_phantom_sequence(ph, geom, times, rp);
         if (int16)
           for (auto& f : seq.frames)
             for (auto& v : f.voxels()) v = static_cast<float>(round_to_int16(v));
-        write_sequence(seq, image_path);
+        write_sequence(seq, image_path, how_made);
       }
     }
     const double render_ms = sw.elapsed_ms();
@@ -168,6 +167,7 @@ int main(int argc, char** argv) {
     // 3. Truth and surfaces.
     nlohmann::json truth = phantom_truth_json(ph, times);
     truth["options"] = options;
+    truth["made_by"] = tool.record();
     truth["images"] = {{"labels", "labels.nii.gz"},
                        {"image", rp.modality == PhantomModality::labels ? "" : "image.nii.gz"},
                        {"dims", {geom.dims.x(), geom.dims.y(), geom.dims.z()}},
@@ -196,22 +196,14 @@ int main(int argc, char** argv) {
       const Labels3 zones = render_phantom_atlas_zones(ph, geom);
       Image3<std::uint8_t> z8 = zones.like<std::uint8_t>(0);
       for (std::size_t n = 0; n < zones.size(); ++n) z8[n] = static_cast<std::uint8_t>(zones[n]);
-      write_image(z8, out / "atlas_zones.nii.gz");
+      write_image(z8, out / "atlas_zones.nii.gz", how_made);
       write_vector_image(render_phantom_fibres(ph, geom, atlas_alpha_endo, atlas_alpha_epi), out / "atlas_fibres.nii.gz");
-      nlohmann::json names = nlohmann::json::object(), volumes = nlohmann::json::object();
-      std::vector<double> ml(kAtlasZoneCount + 1, 0.0);
-      for (std::size_t n = 0; n < zones.size(); ++n) ml[static_cast<std::size_t>(zones[n])] += geom.voxel_volume() / 1000;
-      for (int z = 1; z <= kAtlasZoneCount; ++z) {
-        names[std::to_string(z)] = atlas_zone_name(z);
-        volumes[std::to_string(z)] = ml[static_cast<std::size_t>(z)];
-      }
-      truth["atlas"] = {{"zones", "atlas_zones.nii.gz"},
+      truth["atlas"] = atlas_zone_truth_json(zones);
+      truth["atlas"].update({{"zones", "atlas_zones.nii.gz"},
                         {"fibres", "atlas_fibres.nii.gz"},
-                        {"zone_names", names},
-                        {"zone_voxel_volume_ml", volumes},
                         {"fibre_alpha_endo_deg", atlas_alpha_endo},
                         {"fibre_alpha_epi_deg", atlas_alpha_epi},
-                        {"time_ms", 0}};
+                        {"time_ms", 0}});
     }
     // 5. Exact motion of a model's nodes.
     if (!motion_of.empty()) {
@@ -220,23 +212,13 @@ int main(int argc, char** argv) {
       TimeSeries series;
       series.mesh = model.mesh;
       series.times_ms = times;
-      for (double t : times) {
-        Points u(model.mesh.point_count(), 3);
-        for (Eigen::Index i = 0; i < u.rows(); ++i) {
-          const Vec3 X = model.mesh.points.row(i).transpose();
-          u.row(i) = (ph.forward(X, t) - X).transpose();
-        }
-        series.displacement.push_back(std::move(u));
-      }
-      series.metadata = {{"source", "make-phantom exact motion"}, {"model", motion_of}, {"truth", "truth.json"}};
+      series.displacement = phantom_displacements(ph, model.mesh.points, times);
+      series.metadata = {{"source", "make-phantom exact motion"}, {"model", motion_of}, {"truth", "truth.json"},
+                         {"made_by", tool.record()}};
       write_time_series(series, out / "series.h5");
       truth["series"] = "series.h5";
     }
-    {
-      AtomicFile f(out / "truth.json");
-      std::ofstream(f.temp_path()) << truth.dump(2) << '\n';
-      f.commit();
-    }
+    write_json_file(truth, out / "truth.json");
     // 6. Summary.
     const auto& s = truth["summary"];
     std::cout << "make-phantom: " << (is_static ? "static" : std::to_string(times.size()) + " frames") << " "

@@ -3,17 +3,17 @@
 //   1. read the model (.h5)
 //   2a. LDRB (default): needs the lv_endo and epi surfaces (label-mesh makes them); Laplace
 //       solves (P1, CHOLMOD), frames, helix angle from alpha_endo to alpha_epi, sheet angles
-//   2b. --vectors V.nii.gz: map the tets' centroids into the image (--align: the mesh -> atlas
-//       alignment label-mesh stored, or a new alignment of the image's non-zero vectors, or
-//       none), average the vectors there as axes (f f^T), carry them back and renormalise
+//   2b. --vectors V.nii.gz: map the tets' centroids into the image (--align auto: the mesh -> atlas
+//       alignment label-mesh stored, else a rigid+scale alignment of the image's non-zero
+//       vectors; or affine, or none), average the vectors there as axes (f f^T), carry them back and renormalise
 //   3. write OUT.h5 + OUT.xdmf with fibres (and LDRB sheets) as cell data
 //
 // Sample runs:
-//   map-fibres heart_labelled.h5 heart_fibres.h5
-//   map-fibres heart_labelled.h5 heart_fibres.h5 --alpha-endo 70 --alpha-epi -50
-//   map-fibres heart_labelled.h5 heart_fibres.h5 --vectors sample_data/atlas/atlas_fibres.nii.gz
-
-#include <CLI/CLI.hpp>
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --no-fibres --decimate-faces 3000
+//       --cell-size 5 --facet-size 5 --facet-distance 1 -o labelled
+//   map-fibres labelled/heart.h5 -o heart_fibres.h5
+//   map-fibres labelled/heart.h5 -o heart_fibres70.h5 --alpha-endo 70 --alpha-epi -50
+//   map-fibres labelled/heart.h5 -o heart_atlas_fibres.h5 --vectors sample_data/atlas/atlas_fibres.nii.gz
 
 #include <iostream>
 
@@ -22,31 +22,26 @@
 #include "core/atomic_file.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
-#include "tool_main.h"
+#include "cli.h"
 
 int main(int argc, char** argv) {
   using namespace proheart;
-  CLI::App app{"Rule-based (LDRB) fibre directions for a heart model"};
+  cli::Tool tool{"map-fibres", "Fibre and sheet directions of a heart model: rule-based (LDRB) or from a vector image"};
   std::string in, out;
   LdrbParams p;
-  app.add_option("MODEL", in, "Heart model with tagged surfaces (.h5)")->required();
-  app.add_option("OUT", out, "Output heart model (.h5; an .xdmf is written beside it)")->required();
-  std::string vectors_path, align = "atlas";
-  app.add_option("--vectors", vectors_path, "Fibre vector image (3-component NIfTI, world components) instead of LDRB")
+  tool.input("model", in, "Heart model with tagged surfaces (.h5 or .xdmf)");
+  tool.output(out, "Output heart model (.h5; an .xdmf is written beside it)");
+  std::string vectors_path, align = "auto";
+  tool.option("--vectors", vectors_path, "Fibre vector image (3-component NIfTI, world components) instead of LDRB")
       ->check(CLI::ExistingFile);
-  app.add_option("--align", align,
-                 "With --vectors: atlas (the alignment label-mesh stored; else rigid+scale), rigid+scale, affine, "
-                 "or none (the image is in the mesh's frame)")
-      ->capture_default_str();
-  app.add_option("--alpha-endo", p.alpha_endo_deg, "Helix angle at the endocardium (degrees)")->capture_default_str();
-  app.add_option("--alpha-epi", p.alpha_epi_deg, "Helix angle at the epicardium (degrees)")->capture_default_str();
-  app.add_option("--beta-endo", p.beta_endo_deg, "Sheet angle at the endocardium (degrees)")->capture_default_str();
-  app.add_option("--beta-epi", p.beta_epi_deg, "Sheet angle at the epicardium (degrees)")->capture_default_str();
+  tool.atlas_align(align);
+  const auto angle = CLI::Range(-90.0, 90.0);
+  tool.option("--alpha-endo", p.alpha_endo_deg, "Helix angle at the endocardium (degrees)")->check(angle);
+  tool.option("--alpha-epi", p.alpha_epi_deg, "Helix angle at the epicardium (degrees)")->check(angle);
+  tool.option("--beta-endo", p.beta_endo_deg, "Sheet angle at the endocardium (degrees)")->check(angle);
+  tool.option("--beta-epi", p.beta_epi_deg, "Sheet angle at the epicardium (degrees)")->check(angle);
 
-  return tool_main(app, argc, argv, [&] {
-    for (auto [name, v] : {std::pair{"--alpha-endo", p.alpha_endo_deg}, {"--alpha-epi", p.alpha_epi_deg},
-                           {"--beta-endo", p.beta_endo_deg}, {"--beta-epi", p.beta_epi_deg}})
-      PROHEART_REQUIRE(std::abs(v) <= 90, "", name, "must be within [-90, 90] degrees, got " << v);
+  return tool.run(argc, argv, [&] {
     require_not_an_input(out, {in, vectors_path});
     HeartModel model = read_heart_model(in);
     if (!vectors_path.empty()) {
@@ -55,17 +50,8 @@ int main(int argc, char** argv) {
       atlas.vectors = &vectors;
       atlas.vectors_source = vectors_path;
       AffineMap stored;
-      std::string how;
-      const nlohmann::json& meta = model.metadata;
-      if (align == "atlas" && meta.contains("anatomy") && meta["anatomy"].contains("atlas")) {
-        stored = affine_map_from_json(meta["anatomy"]["atlas"]["alignment"]["mesh_to_atlas"], in,
-                                      "/metadata/anatomy/atlas/alignment/mesh_to_atlas");
-        atlas.mesh_to_atlas = &stored;
-        how = "stored atlas alignment";
-      } else {
-        atlas.align.method = parse_align_method(align == "atlas" ? "rigid+scale" : align);
-        how = to_string(atlas.align.method) + " alignment of the vectors' support";
-      }
+      std::string how = choose_atlas_alignment(align, model.metadata, in, atlas, stored);
+      if (!atlas.mesh_to_atlas) how += " of the vectors' support";
       Anatomy an;
       an.surfaces = model.surfaces;  // for the sheets
       apply_atlas(model.mesh, atlas, an, p);
@@ -76,6 +62,7 @@ int main(int argc, char** argv) {
       fj["alignment"] = how;
       fj["mesh_to_atlas"] = an.summary["atlas"]["alignment"]["mesh_to_atlas"];
       fj["model"] = in;
+      fj["made_by"] = tool.record();
       model.metadata["fibres"] = fj;
       write_heart_model(model, out);
       std::cout << "map-fibres: fibres of " << model.mesh.tet_count() << " tets from " << vectors_path << " (" << how
@@ -90,7 +77,7 @@ int main(int argc, char** argv) {
     model.sheets = ff.sheets;
     model.metadata["fibres"] = {{"method", "LDRB (Bayer et al. 2012)"}, {"alpha_endo_deg", p.alpha_endo_deg},
                                 {"alpha_epi_deg", p.alpha_epi_deg}, {"beta_endo_deg", p.beta_endo_deg},
-                                {"beta_epi_deg", p.beta_epi_deg}, {"model", in}};
+                                {"beta_epi_deg", p.beta_epi_deg}, {"model", in}, {"made_by", tool.record()}};
     write_heart_model(model, out);
     std::cout << "map-fibres: LDRB fibres for " << model.mesh.tet_count() << " tets (helix " << p.alpha_endo_deg
               << " deg endo -> " << p.alpha_epi_deg << " deg epi) -> " << out << '\n';

@@ -3,8 +3,8 @@
 //   2. thick slices (slice spacing > 2x the in-plane spacing, or --thick-slices on): shape-based
 //      interpolation onto ~isotropic voxels (--slice-spacing), the LV cavity closed at the apex
 //      when the stack stops before it (image/shape_interpolation.h); then select the myocardium:
-//      an intensity range (--threshold LO HI, the mask is interpolated) or labels (--labels L...)
-//   3. clean up: morphological closing (--closing-mm), keep the largest 6-connected component
+//      an intensity range (--range LO HI, the mask is interpolated) or labels (--labels L...)
+//   3. clean up: morphological closing (--closing-mm), keep the largest component (--connectivity)
 //   4. marching cubes (closed, manifold surface in world mm), optional Taubin smoothing
 //   5. decimation (CGAL edge collapse, Garland-Heckbert), Hausdorff distance reported
 //   6. tetrahedra (CGAL Mesh_3, polyhedral domain: the cavities are holes), or with
@@ -17,17 +17,15 @@
 // Each stage's time is printed (info), then a one-line summary on stdout.
 //
 // Sample runs:
-//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out out/
-//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --out out/
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 -o out/
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 -o out-atlas/
 //       --atlas sample_data/atlas/atlas_zones.nii.gz --atlas-fibres sample_data/atlas/atlas_fibres.nii.gz
-//   mesh-from-image image.nii.gz --threshold 100 400 --closing-mm 2 --decimate-faces 8000
-//       --cell-size 3.5 --facet-distance 0.4 --out out/ --name patient1
-//   mesh-from-image SCD0000301_frame20_gt.nii.gz --labels 2 --lv-label 1 --out out/sunnybrook
-//       (1.29 x 1.29 x 8 mm cine labels: interpolated to 1.33 mm slices, apex closed)
+//   mesh-from-image sample_data/static/image.nii.gz --range 100 400 --closing-mm 2 --decimate-faces 3000
+//       --cell-size 5 --facet-size 5 --facet-distance 0.8 -o out-image/ --name patient1 --no-anatomy
+//   mesh-from-image SCD0000301_frame20_gt.nii.gz --labels 2 --lv-label 1 -o out/sunnybrook   (not run:
+//       the Sunnybrook case; 1.29 x 1.29 x 8 mm cine labels: interpolated to 1.33 mm slices, apex closed)
 //
 // The image -> tetrahedra chain is tetmesh/mesh_from_image.h; this tool parses, calls, writes.
-
-#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -42,97 +40,81 @@
 #include "core/log.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
+#include "io/report.h"
+#include "surface/surface_from_mask.h"
 #include "surface/surface_io.h"
 #include "tetmesh/mesh_from_image.h"
 #include "tetmesh/quality.h"
 #include "tetmesh/vtu_io.h"
-#include "tool_main.h"
+#include "cli.h"
 
 int main(int argc, char** argv) {
   using namespace proheart;
   namespace fs = std::filesystem;
-  CLI::App app{"Image -> myocardium mask -> surface -> decimated surface -> tetrahedra -> heart model"};
+  cli::Tool tool{"mesh-from-image",
+                 "Image -> myocardium mask -> surface -> decimated surface -> tetrahedra -> heart model"};
   std::string in, out_dir, name = "heart";
   std::vector<double> range;
   std::vector<int> labels;
   double closing_mm = 0;
-  bool keep_largest = true, label_domain = false;
-  int smooth = 0, decimate_faces = 8000;
+  bool label_domain = false;
+  cli::MaskCleanup cleanup;
+  SurfaceChainParams sp;
+  sp.decimate_faces = MeshFromImageParams{}.decimate_faces;
   TetCriteria c = MeshFromImageParams::default_criteria();
-  app.add_option("IMAGE", in, "3D image (.nii, .nii.gz, .mhd, .mha, .h5)")->required();
-  app.add_option("--out", out_dir, "Output folder (created if absent)")->required();
-  app.add_option("--name", name, "Stem of the output files")->capture_default_str();
-  auto* o_thr = app.add_option("--threshold", range, "Intensity range LO HI of the myocardium")->expected(2);
-  auto* o_lab = app.add_option("--labels", labels, "Labels of the myocardium in a label image")->expected(1, -1);
+  int frame = -1;
+  tool.input("image", in, "3D image (.nii, .nii.gz, .mhd, .mha, .h5) or DICOM folder (with --frame)");
+  tool.output(out_dir, "Output folder (created if absent)");
+  tool.option("--name", name, "Stem of the output files");
+  tool.frame(frame, "the image");
+  auto* o_thr = tool.option("--range", range, "Intensity range LO HI of the myocardium (an intensity image)")->expected(2);
+  auto* o_lab = tool.option("--labels", labels, "Labels of the myocardium (a label image)")->expected(1, -1);
   o_thr->excludes(o_lab);
-  app.add_option("--closing-mm", closing_mm, "Morphological closing radius (mm, 0 = none)")->capture_default_str();
-  app.add_flag("--keep-largest,!--keep-all", keep_largest,
-               "Keep only the largest 6-connected component (default) or all components");
-  app.add_option("--smooth", smooth, "Taubin smoothing iterations of the surface (0 = none)")->capture_default_str();
-  app.add_option("--decimate-faces", decimate_faces, "Faces after decimation (0 = no decimation)")
-      ->capture_default_str();
-  app.add_option("--facet-angle", c.facet_angle_deg, "Min boundary triangle angle (degrees, (0, 30])")
-      ->capture_default_str();
-  app.add_option("--facet-size", c.facet_size_mm, "Max boundary Delaunay-ball radius (mm)")->capture_default_str();
-  app.add_option("--facet-distance", c.facet_distance_mm, "Max surface approximation error (mm)")
-      ->capture_default_str();
-  app.add_option("--radius-edge", c.cell_radius_edge_ratio, "Max tet radius-edge ratio (>= 2)")->capture_default_str();
-  app.add_option("--cell-size", c.cell_size_mm, "Max tet circumradius (mm)")->capture_default_str();
-  app.add_option("--seed", c.seed, "Random seed of the mesher")->capture_default_str();
+  tool.option("--closing-mm", closing_mm, "Morphological closing radius (mm, 0 = none)")->check(CLI::Range(0.0, 1e3));
+  tool.mask_cleanup(cleanup, /*with_fill=*/false);
+  tool.option("--smooth", sp.smooth, "Taubin smoothing iterations of the surface (0 = none)")->check(CLI::Range(0, 100000));
+  tool.option("--decimate-faces", sp.decimate_faces, "Faces after decimation (0 = no decimation)")
+      ->check(CLI::Range(0, 1 << 30));
+  tool.mesh_criteria(c);
   bool anatomy = true, fibres = true;
   AnatomyParams ap;
-  app.add_option("--lv-label", ap.tags.lv_blood_label, "LV cavity label of a --labels image (surface tags)")->capture_default_str();
-  app.add_option("--rv-label", ap.tags.rv_blood_label, "RV cavity label of a --labels image (surface tags)")->capture_default_str();
-  app.add_flag("!--no-anatomy", anatomy, "Skip surface tags, AHA segments and fibres (one surface named boundary)");
-  app.add_flag("!--no-fibres", fibres, "Skip the rule-based fibres");
-  app.add_option("--alpha-endo", ap.ldrb.alpha_endo_deg, "Fibre helix angle at the endocardium (degrees)")->capture_default_str();
-  app.add_option("--alpha-epi", ap.ldrb.alpha_epi_deg, "Fibre helix angle at the epicardium (degrees)")->capture_default_str();
-  std::string atlas_path, atlas_fibres_path, align = "rigid+scale";
-  app.add_option("--atlas", atlas_path, "Atlas zone image: label each tet with its zone")->check(CLI::ExistingFile);
-  app.add_option("--atlas-fibres", atlas_fibres_path,
-                 "Fibre vector image in the atlas's frame (or, without --atlas, aligned by its own support): "
-                 "fibres from it instead of LDRB")
+  tool.option("--lv-label", ap.tags.lv_blood_label, "LV cavity label of a --labels image (surface tags)");
+  tool.option("--rv-label", ap.tags.rv_blood_label, "RV cavity label of a --labels image (surface tags)");
+  tool.flag("!--no-anatomy", anatomy, "Skip surface tags, AHA segments and fibres (one surface named boundary)");
+  tool.flag("!--no-fibres", fibres, "Skip the fibres");
+  const auto angle = CLI::Range(-90.0, 90.0);
+  tool.option("--alpha-endo", ap.ldrb.alpha_endo_deg, "Fibre helix angle at the endocardium (degrees)")->check(angle);
+  tool.option("--alpha-epi", ap.ldrb.alpha_epi_deg, "Fibre helix angle at the epicardium (degrees)")->check(angle);
+  std::string atlas_path, atlas_fibres_path, align = "auto";
+  tool.option("--atlas", atlas_path, "Atlas zone image: label each tet with its zone")->check(CLI::ExistingFile);
+  tool.option("--atlas-fibres", atlas_fibres_path,
+              "Fibre vector image in the atlas's frame (or, without --atlas, aligned by its own support): "
+              "fibres from it instead of LDRB")
       ->check(CLI::ExistingFile);
-  app.add_option("--align", align, "Atlas alignment: rigid+scale, affine or none (already in the image's frame)")
-      ->capture_default_str();
-  app.add_flag("--label-domain", label_domain,
-               "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
-  int frame = -1;
-  app.add_option("--frame", frame,
-                 "Frame (0-based) of a 4D image or DICOM cine folder to mesh (default: the image must be 3D)");
+  tool.atlas_align(align);
+  tool.flag("--label-domain", label_domain,
+            "Mesh the cleaned mask directly (CGAL labelled-image domain) instead of the decimated surface");
   std::string thick = "auto";
   double thick_ratio = 2.0, slice_spacing = 0;
-  app.add_option("--thick-slices", thick,
-                 "Shape-based interpolation of thick slices: auto (when the slice spacing exceeds --thick-ratio x "
-                 "the in-plane spacing), on or off")
-      ->capture_default_str();
-  app.add_option("--thick-ratio", thick_ratio, "Slice / in-plane spacing ratio above which auto interpolates (> 0)")
-      ->capture_default_str();
-  app.add_option("--slice-spacing", slice_spacing,
-                 "Slice spacing after interpolation (mm, >= 0; 0 = the in-plane spacing), rounded to a whole "
-                 "divisor of the input's")
-      ->capture_default_str();
+  tool.option("--thick-slices", thick,
+              "Shape-based interpolation of thick slices: auto (when the slice spacing exceeds --thick-ratio x "
+              "the in-plane spacing), on or off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  tool.option("--thick-ratio", thick_ratio, "Slice / in-plane spacing ratio above which auto interpolates")
+      ->check(CLI::Range(1e-6, 1e6));
+  tool.option("--slice-spacing", slice_spacing,
+              "Slice spacing after interpolation (mm; 0 = the in-plane spacing), rounded to a whole divisor of the "
+              "input's")
+      ->check(CLI::Range(0.0, 1e4));
 
-  return tool_main(app, argc, argv, [&] {
-    PROHEART_REQUIRE(o_thr->count() || o_lab->count(), "", "--threshold/--labels",
-                     "give the myocardium as an intensity range (--threshold LO HI) or labels (--labels L...)");
-    PROHEART_REQUIRE(closing_mm >= 0, "", "--closing-mm", "must be >= 0 mm, got " << closing_mm);
-    PROHEART_REQUIRE(smooth >= 0, "", "--smooth", "must be >= 0, got " << smooth);
-    PROHEART_REQUIRE(decimate_faces >= 0, "", "--decimate-faces", "must be >= 0, got " << decimate_faces);
-    for (auto [opt, v] : {std::pair{"--facet-size", c.facet_size_mm}, {"--facet-distance", c.facet_distance_mm},
-                          {"--cell-size", c.cell_size_mm}})
-      PROHEART_REQUIRE(v > 0, "", opt, "must be > 0 mm, got " << v);
+  return tool.run(argc, argv, [&] {
+    PROHEART_REQUIRE(o_thr->count() || o_lab->count(), "", "--range/--labels",
+                     "give the myocardium as an intensity range (--range LO HI) or labels (--labels L...)");
     check_criteria(c);
     MeshFromImageParams mp;
     mp.thick_slices = parse_thick_slice_mode(thick, "--thick-slices");
-    PROHEART_REQUIRE(thick_ratio > 0, "", "--thick-ratio", "must be > 0, got " << thick_ratio);
-    PROHEART_REQUIRE(frame >= -1, "", "--frame", "must be >= 0 (a frame of a 4D image), got " << frame);
-    PROHEART_REQUIRE(std::isfinite(slice_spacing) && slice_spacing >= 0, "", "--slice-spacing",
-                     "must be >= 0 mm (0 = the in-plane spacing), got " << slice_spacing);
-    for (auto [opt, v] : {std::pair{"--alpha-endo", ap.ldrb.alpha_endo_deg}, {"--alpha-epi", ap.ldrb.alpha_epi_deg}})
-      PROHEART_REQUIRE(std::abs(v) <= 90, "", opt, "must be within [-90, 90] degrees, got " << v);
     AtlasInput atlas;
-    atlas.align.method = parse_align_method(align);
+    AffineMap no_stored_alignment;
     PROHEART_REQUIRE(anatomy || (atlas_path.empty() && atlas_fibres_path.empty()), "", "--no-anatomy",
                      "--atlas and --atlas-fibres need the anatomy stage");
     PROHEART_REQUIRE(fibres || atlas_fibres_path.empty(), "", "--no-fibres", "--atlas-fibres needs the fibres");
@@ -156,36 +138,8 @@ int main(int argc, char** argv) {
       atlas.vectors_source = atlas_fibres_path;
     }
 
-    nlohmann::json options = {{"image", in},
-                              {"closing_mm", closing_mm},
-                              {"keep_largest", keep_largest},
-                              {"smooth", smooth},
-                              {"decimate_faces", decimate_faces},
-                              {"facet_angle_deg", c.facet_angle_deg},
-                              {"facet_size_mm", c.facet_size_mm},
-                              {"facet_distance_mm", c.facet_distance_mm},
-                              {"cell_radius_edge_ratio", c.cell_radius_edge_ratio},
-                              {"cell_size_mm", c.cell_size_mm},
-                              {"perturb", c.perturb},
-                              {"exude", c.exude},
-                              {"seed", c.seed},
-                              {"domain", label_domain ? "labelled image" : "polyhedral (decimated surface)"},
-                              {"anatomy", anatomy},
-                              {"fibres", fibres},
-                              {"lv_label", ap.tags.lv_blood_label},
-                              {"rv_label", ap.tags.rv_blood_label},
-                              {"alpha_endo_deg", ap.ldrb.alpha_endo_deg},
-                              {"alpha_epi_deg", ap.ldrb.alpha_epi_deg},
-                              {"atlas", atlas_path},
-                              {"atlas_fibres", atlas_fibres_path},
-                              {"align", align},
-                              {"frame", frame},
-                              {"thick_slices", thick},
-                              {"thick_ratio", thick_ratio},
-                              {"slice_spacing_mm", slice_spacing}};
-    if (o_thr->count()) options["threshold"] = range;
-    if (o_lab->count()) options["labels"] = labels;
-    PROHEART_DEBUG("options: " << options.dump());
+    choose_atlas_alignment(align, nlohmann::json::object(), in, atlas, no_stored_alignment);
+    const nlohmann::json record = tool.record();
 
     nlohmann::json times = nlohmann::json::object();
     Stopwatch total, clock;
@@ -201,15 +155,16 @@ int main(int argc, char** argv) {
     // 1-6. image -> [thick-slice interpolation] -> mask -> cleanup -> surface -> tetrahedra
     mp.threshold = o_thr->count() > 0;
     if (mp.threshold) {
-      PROHEART_REQUIRE(range[0] <= range[1], "", "--threshold", "LO must be <= HI, got " << range[0] << " " << range[1]);
+      PROHEART_REQUIRE(range[0] <= range[1], "", "--range", "LO must be <= HI, got " << range[0] << " " << range[1]);
       mp.lo = range[0];
       mp.hi = range[1];
     }
     mp.labels = labels;
     mp.closing_mm = closing_mm;
-    mp.keep_largest = keep_largest;
-    mp.smooth = smooth;
-    mp.decimate_faces = decimate_faces;
+    mp.keep_largest = cleanup.keep_largest;
+    mp.connectivity = cleanup.connectivity;
+    mp.smooth = sp.smooth;
+    mp.decimate_faces = sp.decimate_faces;
     mp.label_domain = label_domain;
     mp.criteria = c;
     mp.thick_ratio = thick_ratio;
@@ -221,7 +176,7 @@ int main(int argc, char** argv) {
     }
     mp.source = in;
     mp.labels_field = "--labels";
-    mp.threshold_field = "--threshold";
+    mp.threshold_field = "--range";
     Labels3 L0;
     Image3<float> intensity;
     if (mp.threshold)
@@ -278,20 +233,20 @@ int main(int argc, char** argv) {
     nlohmann::json quality = mr.to_json();
     model.metadata["source_image"] = in;
     model.metadata["tool"] = "mesh-from-image";
-    model.metadata["parameters"] = options;
+    model.metadata["made_by"] = record;
     model.metadata["meshing"] = quality;
     write_heart_model(model, h5);
-    write_vtu(vtu, mesh, {}, cell_data);
-    write_surface(surface, vtp);
+    VtkWriteOptions vo;
+    vo.comment = record.dump();
+    write_vtu(vtu, mesh, {}, cell_data, vo);
+    SurfaceWriteOptions so;
+    so.comment = vo.comment;
+    write_surface(surface, vtp, so);
     stage("write", 7);
     progress.finish();
     quality["times_ms"] = times;
-    quality["options"] = options;
-    {
-      AtomicFile f(qjson);
-      std::ofstream(f.temp_path()) << quality.dump(2) << '\n';
-      f.commit();
-    }
+    quality["made_by"] = record;
+    write_json_file(quality, qjson);
     std::cout << "mesh-from-image: " << voxels << " voxels"
               << (mr.interpolated ? " (thick slices interpolated to " +
                                         std::to_string(mr.interpolation.output_slice_spacing_mm).substr(0, 5) + " mm)"

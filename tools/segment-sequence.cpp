@@ -15,20 +15,16 @@
 // Everything is computed before the first file is written; each file is written atomically.
 //
 // Sample runs:
-//   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3
-//   make-phantom --out /tmp/ed --modality labels --static --spacing 1.5 1.5 1.5 --no-surfaces
-//   mesh-from-image /tmp/ed/labels.nii.gz --labels 1 --cell-size 7 --facet-size 6 --facet-distance 1
-//       --decimate-faces 3000 --out /tmp/m                                   (a coarse model, ~6k tets)
-//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg
-//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg-passive --model passive
-//   segment-sequence /tmp/m/heart.h5 /tmp/cine/image.nii.gz -o /tmp/seg2 --params regions.json
-//       with regions.json = {"stiffness_kPa_per_mm": 20, "regions": {"rv_endo": {"enabled": false}}}
-//   heart-report /tmp/m/heart.h5 /tmp/seg/series.h5 -o /tmp/seg/report --truth /tmp/cine/truth.json
-//   segment-sequence lv.h5 SCD0000301_4d.nii.gz -o /tmp/sb --ed-frame 19   (Sunnybrook: ED is the last phase)
+//   make-phantom -o cine --modality mri --spacing 3 3 8 --frames 6 --snr 25 --seed 3 --no-surfaces
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --decimate-faces 3000 --cell-size 6
+//       --facet-size 6 --facet-distance 1 -o m                        (a coarse heart, ~7k tets)
+//   segment-sequence m/heart.h5 cine/image.nii.gz -o seg
+//   segment-sequence m/heart.h5 cine/image.nii.gz -o seg-passive --model passive --no-surfaces
+//       --params sample_data/scenes/segment_regions.json     (the RV endocardium's forces off)
+//   heart-report m/heart.h5 seg/series.h5 -o seg/report --truth cine/truth.json
+//   segment-sequence lv.h5 SCD0000301_4d.nii.gz -o sb --ed-frame 19   (not run: Sunnybrook, ED is the last phase)
 //
 // Exit status: 0 done, 2 bad input (named file and field), 3 numerical failure.
-
-#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -46,7 +42,7 @@
 #include "io/time_series.h"
 #include "segmentation/segment.h"
 #include "surface/surface_io.h"
-#include "tool_main.h"
+#include "cli.h"
 
 namespace fs = std::filesystem;
 using namespace proheart;
@@ -86,31 +82,32 @@ TriMesh moved_surface(const Points& X, const Points& D, const Triangles& T) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Segments a 4D image sequence with a heart model: image forces + (pro-active) electromechanics",
-               "segment-sequence"};
+  cli::Tool tool{"segment-sequence", "Segments a 4D image sequence with a heart model: image forces + (pro-active) electromechanics"};
   std::string model_path, seq_path, out_dir, params_path, model_name = "proactive";
   bool no_surfaces = false;
-  app.add_option("model", model_path, "Heart model (.h5) placed at the sequence's ED frame (--ed-frame)")->required();
-  app.add_option("sequence", seq_path,
-                 "4D sequence (.nii/.nii.gz with pixdim[4], .h5 with times, or a DICOM cine folder: times from TriggerTime)")
-      ->required();
-  app.add_option("-o,--out", out_dir, "Output folder (created)")->required();
-  app.add_option("--model", model_name, "passive | proactive | model-only")->capture_default_str();
-  app.add_option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");
-  app.add_flag("--no-surfaces", no_surfaces, "Do not write the per-frame surfaces (VTP)");
+  tool.input("model", model_path, "Heart model (.h5) placed at the sequence's ED frame (--ed-frame)");
+  tool.input("sequence", seq_path,
+             "4D sequence (.nii/.nii.gz with pixdim[4], .h5 with times, or a DICOM cine folder: times from TriggerTime)");
+  tool.output(out_dir, "Output folder (created)");
+  tool.option("--model", model_name, "Internal energy: passive, proactive or model-only")
+      ->check(CLI::IsMember({"passive", "proactive", "model-only"}));
+  tool.option("--params", params_path, "Parameters (JSON): image forces per region, dt_ms, sigma0_kPa, ...");
+  tool.flag("--no-surfaces", no_surfaces, "Do not write the per-frame surfaces (VTP)");
   double frame_interval_ms = 0;
-  app.add_option("--frame-interval-ms", frame_interval_ms,
-                 "Frame k at k * this (ms), instead of the sequence's own times (a NIfTI without pixdim[4])");
+  tool.option("--frame-interval-ms", frame_interval_ms,
+              "Frame k at k * this (ms), instead of the sequence's own times (a NIfTI without pixdim[4]); 0 = theirs")
+      ->check(CLI::Range(0.0, 1e6));
 
   int ed_frame = 0;
   double period_ms = 0;
-  app.add_option("--ed-frame", ed_frame,
-                 "Frame (0-based) of end-diastole, where the model is placed: the cycle is turned to start there")
-      ->capture_default_str();
-  app.add_option("--period-ms", period_ms,
-                 "Cycle period (ms) for --ed-frame (default: the last frame time + the median frame interval)");
+  tool.option("--ed-frame", ed_frame,
+              "Frame (0-based) of end-diastole, where the model is placed: the cycle is turned to start there")
+      ->check(CLI::Range(0, 1 << 20));
+  tool.option("--period-ms", period_ms,
+              "Cycle period (ms) for --ed-frame (0: the last frame time + the median frame interval)")
+      ->check(CLI::Range(0.0, 1e6));
 
-  return tool_main(app, argc, argv, [&] {
+  return tool.run(argc, argv, [&] {
     // 1-2. Inputs, parameters and outputs checked before any work.
     SegmentationParams p;
     p.model = parse_segmentation_model(model_name, "--model");
@@ -159,6 +156,7 @@ int main(int argc, char** argv) {
     create_output_folder(dir);
     nlohmann::json summary = R.summary;
     summary["tool"] = "segment-sequence";
+    summary["made_by"] = tool.record();
     summary["model_file"] = model_path;
     summary["sequence_file"] = seq_path;
     summary["params_file"] = params_path;
@@ -179,6 +177,7 @@ int main(int argc, char** argv) {
     }
     {
       nlohmann::json meta = {{"tool", "segment-sequence"},
+                             {"made_by", tool.record()},
                              {"model", model_path},
                              {"sequence", seq_path},
                              {"units", {{"time", "ms"}, {"displacement", "mm"}}},
@@ -212,11 +211,7 @@ int main(int argc, char** argv) {
                         dir / "surfaces" / (stem + name + ".vtp"));
         }
     }
-    {
-      AtomicFile af(summary_json);
-      std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
-      af.commit();
-    }
+    write_json_file(summary, summary_json);
     double vmax = 0, vmin = 1e300;
     for (const auto& f : R.frames) {
       vmax = std::max(vmax, f.lv_volume_ml);

@@ -5,9 +5,11 @@
 // ParaView) and a summary.json.
 //
 // Sample runs:
-//   simulate-heart heart.h5 --scene beat.json --out run/
-//   simulate-heart heart.h5 --scene eikonal.json --out run-eik/ -v
-//   simulate-heart heart.h5 --scene cycle.json --out run-cycle/   ({"ep_model": "eikonal", "mechanics": "active"})
+//   mesh-from-image sample_data/static/labels.nii.gz --labels 1 --decimate-faces 3000 --cell-size 6
+//       --facet-size 6 --facet-distance 1 -o model                      (a coarse heart, ~7k tets)
+//   simulate-heart model/heart.h5 --scene sample_data/scenes/beat.json -o run/
+//   simulate-heart model/heart.h5 --scene sample_data/scenes/eikonal.json -o run-eik/ -v
+//   simulate-heart model/heart.h5 --scene sample_data/scenes/cycle.json -o run-cycle/
 //
 // Scene (JSON; every key optional, unknown keys are an error; the schema, its units, defaults and
 // validation live in lib/ep/scene.h):
@@ -46,8 +48,6 @@
 // sigma_c_kPa, and u, V_mV for Aliev-Panfilov) and cycle.csv (per step: phase, volumes,
 // pressures); summary.json (with activation_count {max, min, nodes_activated_more_than_once}).
 
-#include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -65,20 +65,21 @@
 #include "io/report.h"
 #include "io/time_series.h"
 #include "mechanics/scene.h"
-#include "tool_main.h"
+#include "cli.h"
 
 using namespace proheart;
 using nlohmann::json;
 
 int main(int argc, char** argv) {
-  CLI::App app{"Electrophysiology of a heart model (Aliev-Panfilov or eikonal) from a scene file"};
+  cli::Tool tool{"simulate-heart",
+                 "Electrophysiology (Aliev-Panfilov or eikonal) and electromechanics of a heart model from a scene file"};
   std::string model_path, scene_path, out_dir;
-  app.add_option("model", model_path, "Heart model (.h5 or .xdmf)")->required()->check(CLI::ExistingFile);
-  app.add_option("--scene", scene_path, "Scene (JSON): EP model, scheme, stimuli, pathologies, outputs")
+  tool.input("model", model_path, "Heart model (.h5 or .xdmf)")->check(CLI::ExistingFile);
+  tool.option("--scene", scene_path, "Scene (JSON): EP model, scheme, stimuli, pathologies, mechanics, outputs")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--out", out_dir, "Output folder (created)")->required();
-  return tool_main(app, argc, argv, [&] {
+  tool.output(out_dir, "Output folder (created)");
+  return tool.run(argc, argv, [&] {
     // 1. Scene: read and validated whole before anything is written.
     const nlohmann::json scene_json = load_scene_json(scene_path);
     EpScene scene = parse_ep_scene(scene_json, scene_path, mechanics_scene_keys());
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
     // 3. What the scene builds on this model: parameters, stimuli, pathologies, calibration.
     const EpSetup setup = build_ep_setup(scene, mesh, model.surfaces, model.labels, model.fibres, model_path);
     json summary = ep_setup_summary(setup);
+    summary["made_by"] = tool.record();
     std::vector<std::vector<float>> ep_frames;  // u frames of an Aliev-Panfilov run, for the beat series
     std::vector<double> ep_frame_times;
 
@@ -118,7 +120,7 @@ int main(int argc, char** argv) {
     Eigen::VectorXd count = Eigen::VectorXd::Zero(mesh.point_count());
     TetMesh out_mesh = mesh;
     std::unique_ptr<TimeSeriesWriter> writer;
-    json meta = {{"tool", "simulate-heart"}, {"model", model_path}, {"scene", scene.json},
+    json meta = {{"tool", "simulate-heart"}, {"made_by", tool.record()}, {"model", model_path}, {"scene", scene.json},
                  {"units", {{"time", "ms"}, {"V", "mV"}, {"u", "dimensionless"}}}};
     if (scene.ep_model == EpModelKind::none) {
       act.setConstant(-1);
@@ -245,11 +247,7 @@ int main(int argc, char** argv) {
     writer->set_metadata("summary", summary);
     writer->close();
     if (mechanics) write_csv(cycle_table, out_csv);
-    {
-      AtomicFile af(out_json);
-      std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
-      af.commit();
-    }
+    write_json_file(summary, out_json);
     std::cout << "simulate-heart: " << ep_model_name(scene.ep_model);
     if (scene.ep_model == EpModelKind::eikonal)
       std::cout << ", CV " << setup.cv_mm_per_ms << " / " << setup.cv_across_mm_per_ms << " mm/ms along / across: ";

@@ -1,18 +1,19 @@
 // tetra-from-surface: tetrahedral mesh of the volume bounded by a closed surface (CGAL Mesh_3,
 // polyhedral domain). The surface may hold several closed components: an outer one and inner
-// cavities (holes); only the wall between them is meshed. Criteria are in mm; a size left out
-// is automatic (the mean edge length of the surface; facet distance a tenth of it).
+// cavities (holes); only the wall between them is meshed. Criteria are in mm, with the defaults
+// of mesh-from-image (a heart: 3 mm sizes, 0.5 mm facet distance); a size of 0 is automatic (the
+// mean edge length of the surface; facet distance a tenth of it).
 //
 // Sample runs:
-//   tetra-from-surface heart.ply heart.vtu
-//   tetra-from-surface heart.vtp heart.vtu --cell-size 3 --facet-size 3 --facet-distance 0.3
+//   image-threshold sample_data/static/labels.nii.gz -o myo.nii.gz --range 1 1
+//   surface-from-mask myo.nii.gz -o heart.ply --decimate-faces 6000
+//   tetra-from-surface heart.ply -o heart.vtu
+//   tetra-from-surface heart.ply -o heart_coarse.vtu --cell-size 5 --facet-size 5 --facet-distance 1
 //       --quality heart_quality.json
 //
 // Writes OUT.vtu (VTK tetra cells, positively oriented) and, with --quality, a JSON file with
 // the quality measures (tet_quality) and the effective options. Exit 2 on bad input (surface
 // not closed or not manifold, impossible criteria).
-
-#include <CLI/CLI.hpp>
 
 #include <fstream>
 #include <iostream>
@@ -20,51 +21,28 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "io/report.h"
 #include "surface/surface_io.h"
 #include "tetmesh/quality.h"
 #include "tetmesh/tetrahedralize.h"
 #include "tetmesh/vtu_io.h"
-#include "tool_main.h"
+#include "cli.h"
 
 int main(int argc, char** argv) {
   using namespace proheart;
-  CLI::App app{"Tetrahedral mesh (CGAL Mesh_3) of the volume bounded by a closed surface"};
+  cli::Tool tool{"tetra-from-surface", "Tetrahedral mesh (CGAL Mesh_3) of the volume bounded by a closed surface"};
   std::string in, out, quality_json;
   TetCriteria c;
-  app.add_option("SURFACE", in, "Closed triangle surface (.obj, .ply, .stl, .vtp)")->required();
-  app.add_option("OUT", out, "Output tetrahedral mesh (.vtu)")->required();
-  app.add_option("--facet-angle", c.facet_angle_deg, "Min angle of boundary triangles (degrees, (0, 30])")
-      ->capture_default_str();
-  auto* o_fs = app.add_option("--facet-size", c.facet_size_mm, "Max boundary triangle Delaunay-ball radius (mm, > 0)");
-  auto* o_fd = app.add_option("--facet-distance", c.facet_distance_mm, "Max surface approximation error (mm, > 0)");
-  app.add_option("--radius-edge", c.cell_radius_edge_ratio, "Max tet circumradius / shortest edge (>= 2)")
-      ->capture_default_str();
-  auto* o_cs = app.add_option("--cell-size", c.cell_size_mm, "Max tet circumradius (mm, > 0)");
-  bool no_perturb = false, no_exude = false;
-  app.add_flag("--no-perturb", no_perturb, "Skip sliver perturbation");
-  app.add_flag("--no-exude", no_exude, "Skip sliver exudation");
-  app.add_option("--seed", c.seed, "Random seed (equal seeds give equal meshes)")->capture_default_str();
-  app.add_option("--quality", quality_json, "Write the quality measures to this JSON file");
+  tool.input("surface", in, "Closed triangle surface (.obj, .ply, .stl, .vtp)");
+  tool.output(out, "Output tetrahedral mesh (.vtu)");
+  tool.mesh_criteria(c);
+  tool.option("--quality", quality_json, "Write the quality measures to this JSON file");
 
-  return tool_main(app, argc, argv, [&] {
-    // Explicit sizes must be positive; left out, they are automatic (0 in TetCriteria).
-    for (auto [opt, v] : {std::pair{o_fs, c.facet_size_mm}, {o_fd, c.facet_distance_mm}, {o_cs, c.cell_size_mm}})
-      PROHEART_REQUIRE(opt->count() == 0 || v > 0, "", opt->get_name(), "must be > 0 mm, got " << v);
-    c.perturb = !no_perturb;
-    c.exude = !no_exude;
-    PROHEART_REQUIRE(file_extension(out) == ".vtu", out, "OUT", "expected a .vtu file name");
+  return tool.run(argc, argv, [&] {
+    PROHEART_REQUIRE(file_extension(out) == ".vtu", out, "--out", "expected a .vtu file name");
     require_not_an_input(out, {in});
     if (!quality_json.empty()) require_not_an_input(quality_json, {in, out});
-    const nlohmann::json options = {{"surface", in},
-                                    {"facet_angle_deg", c.facet_angle_deg},
-                                    {"facet_size_mm", c.facet_size_mm},
-                                    {"facet_distance_mm", c.facet_distance_mm},
-                                    {"cell_radius_edge_ratio", c.cell_radius_edge_ratio},
-                                    {"cell_size_mm", c.cell_size_mm},
-                                    {"perturb", c.perturb},
-                                    {"exude", c.exude},
-                                    {"seed", c.seed}};
-    PROHEART_DEBUG("options: " << options.dump());
+    const nlohmann::json record = tool.record();
 
     Stopwatch clock;
     const TriMesh surface = read_surface(in);
@@ -79,14 +57,11 @@ int main(int argc, char** argv) {
     const double ms = clock.elapsed_ms();
     const TetQuality q = tet_quality(mesh);
     PROHEART_ASSERT(q.inverted == 0 && q.flat == 0, "meshing produced inverted or flat tets");
-    write_vtu(out, mesh);
-    if (!quality_json.empty()) {
-      AtomicFile f(quality_json);
-      std::ofstream(f.temp_path()) << nlohmann::json{{"quality", to_json(q)}, {"options", options},
-                                                      {"time_ms", ms}}.dump(2)
-                                   << '\n';
-      f.commit();
-    }
+    VtkWriteOptions wo;
+    wo.comment = record.dump();
+    write_vtu(out, mesh, {}, {}, wo);
+    if (!quality_json.empty())
+      write_json_file({{"quality", to_json(q)}, {"made_by", record}, {"time_ms", ms}}, quality_json);
     std::cout << "tetra-from-surface: " << surface.face_count() << " faces -> " << q.tets << " tets, "
               << mesh.point_count() << " points, volume " << q.volume_mm3 << " mm3, dihedral "
               << q.min_dihedral_deg << ".." << q.max_dihedral_deg << " deg, radius-edge max "

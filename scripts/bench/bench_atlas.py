@@ -172,8 +172,8 @@ def main():
             labels = os.path.join(d, "ph", "labels.nii.gz")
             run([os.path.join(b, "mesh-from-image"), labels, "--labels", "1", "--no-anatomy", "--out", os.path.join(d, "m"), "-q"])
             model = os.path.join(d, "m", "heart.h5")
-            t_plain, _ = run([os.path.join(b, "label-mesh"), model, os.path.join(d, "plain.h5"), "--labels", labels, "-q"])
-            t_atlas, _ = run([os.path.join(b, "label-mesh"), model, os.path.join(d, "atlas.h5"), "--labels", labels,
+            t_plain, _ = run([os.path.join(b, "label-mesh"), model, "-o", os.path.join(d, "plain.h5"), "--label-image", labels, "-q"])
+            t_atlas, _ = run([os.path.join(b, "label-mesh"), model, "-o", os.path.join(d, "atlas.h5"), "--label-image", labels,
                               "--atlas", atlas_zones, "-q"])
             meta = metadata(os.path.join(d, "atlas.h5"))
             M_ours = np.array(meta["anatomy"]["atlas"]["alignment"]["mesh_to_atlas"])

@@ -156,7 +156,7 @@ def main():
     rows = []
     for h in args.cell_size:
         vtu = os.path.join(tmp, f"cgal_{h}.vtu")
-        t_cgal, _ = run([os.path.join(bin_dir, "tetra-from-surface"), surf, vtu, "--cell-size", str(h),
+        t_cgal, _ = run([os.path.join(bin_dir, "tetra-from-surface"), surf, "-o", vtu, "--cell-size", str(h),
                          "--facet-size", str(h), "-q"])
         g = meshio.read(vtu)
         qc = quality(g.points, g.cells_dict["tetra"])

@@ -129,7 +129,7 @@ print('twist', j['summary']['peak_twist_deg'])
 print('base_es', j['motion']['epi']['levels']['base']['rotation_deg'][2])
 print('apex_es', j['motion']['epi']['levels']['apex']['rotation_deg'][2])
 print('ed', j['ed_frame'], 'es', j['es_frame'])
-print('opts', j['metadata']['options']['levels'])
+print('opts', j['metadata']['made_by']['options']['levels'])
 for f in ['report.html', 'volumes.png', 'rotation.png', 'radial.png', 'thickness.png', 'strain.png',
           'volumes.csv', 'rotation.csv', 'radial.csv', 'thickness.csv', 'strain.csv']:
     assert os.path.getsize(os.path.join(d, f)) > 0, f

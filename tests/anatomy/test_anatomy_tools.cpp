@@ -24,16 +24,16 @@ TEST(AnatomyTools, LabelMeshThenMapFibresOnThePhantom) {
   const std::string d = dir.string();
   auto r = test::mesh_phantom_ed(dir, "1.5 1.5 1.5", "--no-anatomy");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/nofibres.h5");
+  r = test::run_tool("map-fibres", d + "/m/heart.h5 -o " + d + "/m/nofibres.h5");
   EXPECT_EQ(r.status, 2) << r.output;  // no lv_endo/epi yet
   EXPECT_NE(r.output.find("/surfaces"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "m" / "nofibres.h5"));
-  r = test::run_tool("label-mesh", d + "/m/heart.h5 " + d + "/m/heart.h5");
+  r = test::run_tool("label-mesh", d + "/m/heart.h5 -o " + d + "/m/heart.h5");
   EXPECT_EQ(r.status, 2) << r.output;  // refuses to overwrite its input
 
-  r = test::run_tool("label-mesh", d + "/m/heart.h5 " + d + "/m/labelled.h5 --labels " + d + "/ed/labels.nii.gz -q");
+  r = test::run_tool("label-mesh", d + "/m/heart.h5 -o " + d + "/m/labelled.h5 --label-image " + d + "/ed/labels.nii.gz -q");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("map-fibres", d + "/m/labelled.h5 " + d + "/m/fibres.h5 -q");
+  r = test::run_tool("map-fibres", d + "/m/labelled.h5 -o " + d + "/m/fibres.h5 -q");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto py = test::run_python(R"(
 import h5py, numpy as np, sys
@@ -109,17 +109,17 @@ np.savetxt(')" + table.string() + R"(', np.column_stack([p[t].mean(axis=1), z, f
             << "fibres against the sample's field: median " << median << " deg, 95% " << p95 << " deg\n";
 
   // Bad input: a scalar image as the fibre vectors, an atlas far from the mesh with --align none.
-  r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/bad.h5 --vectors " + sample + "/atlas/atlas_zones.nii.gz");
+  r = test::run_tool("map-fibres", d + "/m/heart.h5 -o " + d + "/m/bad.h5 --vectors " + sample + "/atlas/atlas_zones.nii.gz");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("atlas_zones.nii.gz"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "m" / "bad.h5"));
-  r = test::run_tool("label-mesh", d + "/m/heart.h5 " + d + "/m/bad.h5 --atlas " + sample +
+  r = test::run_tool("label-mesh", d + "/m/heart.h5 -o " + d + "/m/bad.h5 --atlas " + sample +
                                        "/atlas/atlas_zones.nii.gz --align none");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("overlap"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "m" / "bad.h5"));
   // The stored alignment is reused by map-fibres.
-  r = test::run_tool("map-fibres", d + "/m/heart.h5 " + d + "/m/again.h5 --vectors " + sample + "/atlas/atlas_fibres.nii.gz");
+  r = test::run_tool("map-fibres", d + "/m/heart.h5 -o " + d + "/m/again.h5 --vectors " + sample + "/atlas/atlas_fibres.nii.gz");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("stored atlas alignment"), std::string::npos) << r.output;
 }

@@ -86,8 +86,8 @@ TEST(ImageThresholdTool, OtsuKeepLargestFillHoles) {
   const Image3<float> img = test_image();
   write_image(img, dir / "in.nii.gz");
   const auto r = test::run_tool("image-threshold",
-                                "'" + (dir / "in.nii.gz").string() + "' '" + (dir / "mask.nii.gz").string() +
-                                    "' --otsu --keep-largest --fill-holes");
+                                "'" + (dir / "in.nii.gz").string() + "' -o '" + (dir / "mask.nii.gz").string() +
+                                    "' --otsu --fill-holes");  // keep-largest and 6-connected: the defaults
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("otsu threshold"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("largest of"), std::string::npos) << r.output;
@@ -96,7 +96,7 @@ TEST(ImageThresholdTool, OtsuKeepLargestFillHoles) {
   const OtsuResult o = threshold_otsu(in);
   EXPECT_GT(o.threshold, 60);
   EXPECT_LT(o.threshold, 140);
-  const Mask3 want = fill_holes(keep_largest_component(o.mask, 26), 26);
+  const Mask3 want = fill_holes(keep_largest_component(o.mask, 6), 6);
   const Mask3 got = read_image<std::uint8_t>(dir / "mask.nii.gz");
   ASSERT_TRUE(got.geometry().same_grid(img.geometry(), 1e-5));
   EXPECT_EQ(got.voxels(), want.voxels());
@@ -112,12 +112,12 @@ TEST(ImageThresholdTool, ValueAndRangeOnIntegerImage) {
   std::mt19937 rng(2);
   for (auto& v : img.voxels()) v = static_cast<std::int16_t>(static_cast<int>(rng() % 2000) - 1000);
   write_image(img, dir / "in.nii");
-  auto r = test::run_tool("image-threshold", "'" + (dir / "in.nii").string() + "' '" +
-                                                 (dir / "v.nii").string() + "' --value 250");
+  auto r = test::run_tool("image-threshold", "'" + (dir / "in.nii").string() + "' -o '" +
+                                                 (dir / "v.nii").string() + "' --value 250 --keep-all");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(read_image<std::uint8_t>(dir / "v.nii").voxels(), threshold_value(img, 250).voxels());
-  r = test::run_tool("image-threshold", "'" + (dir / "in.nii").string() + "' '" + (dir / "r.nii").string() +
-                                            "' --range -100 100");
+  r = test::run_tool("image-threshold", "'" + (dir / "in.nii").string() + "' -o '" + (dir / "r.nii").string() +
+                                            "' --range -100 100 --keep-all");
   ASSERT_EQ(r.status, 0) << r.output;
   const Mask3 want = threshold_range(img, -100, 100);
   EXPECT_EQ(read_image<std::uint8_t>(dir / "r.nii").voxels(), want.voxels());
@@ -129,7 +129,7 @@ TEST(ImageThresholdTool, BadOptionsExitTwoWithoutOutput) {
   write_image(test_image(), dir / "in.nii");
   const std::string in = "'" + (dir / "in.nii").string() + "' ";
   const fs::path out = dir / "out.nii";
-  const std::string o = "'" + out.string() + "' ";
+  const std::string o = "-o '" + out.string() + "' ";
   struct Case {
     std::string args, message;
   };
@@ -139,7 +139,7 @@ TEST(ImageThresholdTool, BadOptionsExitTwoWithoutOutput) {
                         Case{in + o + "--otsu --connectivity 8", "connectivity"},
                         Case{in + o + "--otsu --bins 1", "bins"},
                         Case{"'" + (dir / "missing.nii").string() + "' " + o + "--otsu", "missing.nii"},
-                        Case{in + in + "--otsu", "input"}}) {
+                        Case{in + "-o " + in + "--otsu", "input"}}) {
     const auto r = test::run_tool("image-threshold", c.args);
     EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
@@ -162,8 +162,8 @@ TEST(ImageMorphologyTool, EachOpMatchesTheLibrary) {
   const Mask3 in = read_image<std::uint8_t>(dir / "mask.nii.gz");
   for (const char* op : {"erode", "dilate", "open", "close"}) {
     const fs::path out = dir / (std::string(op) + ".nii.gz");
-    const auto r = test::run_tool("image-morphology", "'" + (dir / "mask.nii.gz").string() + "' '" + out.string() +
-                                                          "' --op " + op + " --radius 2.5");
+    const auto r = test::run_tool("image-morphology", "'" + (dir / "mask.nii.gz").string() + "' -o '" +
+                                                          out.string() + "' --op " + op + " --radius 2.5 --keep-all");
     ASSERT_EQ(r.status, 0) << r.output;
     // 2.5 mm on 1.0 x 1.1 x 1.6 mm voxels: 2 x 2 x 1 voxels.
     EXPECT_NE(r.output.find("radius 2.5 mm (2x2x1 voxels)"), std::string::npos) << r.output;
@@ -173,8 +173,8 @@ TEST(ImageMorphologyTool, EachOpMatchesTheLibrary) {
     EXPECT_EQ(nibabel_summary(out), our_summary(want)) << op;
   }
   const fs::path out = dir / "post.nii";
-  const auto r = test::run_tool("image-morphology", "'" + (dir / "mask.nii.gz").string() + "' '" + out.string() +
-                                                        "' --op open --radius 1.2 --keep-largest --fill-holes --connectivity 6");
+  const auto r = test::run_tool("image-morphology", "'" + (dir / "mask.nii.gz").string() + "' -o '" + out.string() +
+                                                        "' --op open --radius 1.2 --fill-holes");  // largest, 6-connected: the defaults
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(read_image<std::uint8_t>(out).voxels(),
             fill_holes(keep_largest_component(opening(in, 1.2), 6), 6).voxels());
@@ -187,7 +187,7 @@ TEST(ImageMorphologyTool, BadOptionsExitTwoWithoutOutput) {
   write_image(labels, dir / "labels.nii");
   const std::string in = "'" + (dir / "mask.nii").string() + "' ";
   const fs::path out = dir / "out.nii";
-  const std::string o = "'" + out.string() + "' ";
+  const std::string o = "-o '" + out.string() + "' ";
   struct Case {
     std::string args, message;
   };
@@ -196,7 +196,7 @@ TEST(ImageMorphologyTool, BadOptionsExitTwoWithoutOutput) {
                         Case{in + o + "--op erode --radius -1", "radius"},
                         Case{in + o + "--op erode --radius 2 --connectivity 4", "connectivity"},
                         Case{"'" + (dir / "labels.nii").string() + "' " + o + "--op erode --radius 1", "labels.nii"},
-                        Case{in + in + "--op dilate --radius 1", "input"}}) {
+                        Case{in + "-o " + in + "--op dilate --radius 1", "input"}}) {
     const auto r = test::run_tool("image-morphology", c.args);
     EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
@@ -211,7 +211,7 @@ TEST(ImageToolsFrame, OneFrameOfADicomFolderOr4dFile) {
   if (!fs::exists(dicom)) GTEST_SKIP() << "no Sunnybrook data at " << dicom;
   const fs::path dir = test::temp_dir();
   // image-threshold on frame 19 (ED) of the DICOM folder: the library on the same frame.
-  auto r = test::run_tool("image-threshold", quoted(dicom) + quoted(dir / "ed.nii.gz") + "--value 300 --frame 19");
+  auto r = test::run_tool("image-threshold", quoted(dicom) + "-o " + quoted(dir / "ed.nii.gz") + "--value 300 --frame 19 --keep-all");
   ASSERT_EQ(r.status, 0) << r.output;
   const Image3<std::int32_t> ed = read_image_frame<std::int32_t>(dicom, 19);
   const Mask3 want = threshold_value(ed, 300);
@@ -222,9 +222,10 @@ TEST(ImageToolsFrame, OneFrameOfADicomFolderOr4dFile) {
   // Without --frame a 4D input is refused, naming the option; a frame beyond the last too.
   const fs::path out = dir / "out.nii.gz";
   for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
-           {quoted(dicom) + quoted(out) + "--value 300", "--frame"},
-           {quoted(dicom) + quoted(out) + "--value 300 --frame 20", "frame 20 does not exist"},
-           {quoted(dicom) + quoted(out) + "--value 300 --frame -1", "frame"}}) {
+           {quoted(dicom) + "-o " + quoted(out) + "--value 300", "--frame"},
+           {quoted(dicom) + "-o " + quoted(out) + "--value 300 --frame 20", "frame 20 does not exist"},
+           {quoted(dicom) + "-o " + quoted(out) + "--value 300 --frame -1", "frame"},
+           {quoted(dicom) + "-o " + quoted(out) + "--value 300 --frame -2", "frame"}}) {
     r = test::run_tool("image-threshold", args);
     EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
@@ -240,30 +241,37 @@ TEST(ImageToolsFrame, OneFrameOfADicomFolderOr4dFile) {
     masks.times_ms.push_back(40.0 * f);
   }
   write_sequence(masks, dir / "masks.nii.gz");
-  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + quoted(dir / "closed.nii.gz") +
-                                             "--op close --radius 2 --frame 1");
+  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + "-o " + quoted(dir / "closed.nii.gz") +
+                                             "--op close --radius 2 --frame 1 --keep-all");
   ASSERT_EQ(r.status, 0) << r.output;
   // (The library on frame 1 as the tool reads it: NIfTI-1 keeps the affine in float32.)
   const Mask3 frame1 = read_image_frame<std::uint8_t>(dir / "masks.nii.gz", 1);
   EXPECT_EQ(frame1.voxels(), threshold_value(test_image(), 100.0).voxels());
   EXPECT_EQ(read_image<std::uint8_t>(dir / "closed.nii.gz").voxels(),
             morphology(frame1, MorphologyOp::close, 2.0).voxels());
-  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + quoted(out) + "--op close --radius 2");
+  r = test::run_tool("image-morphology", quoted(dir / "masks.nii.gz") + "-o " + quoted(out) + "--op close --radius 2");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("3 frames"), std::string::npos) << r.output;
   // surface-from-mask on the DICOM folder's frame 19 gives the surface of that frame written
   // alone (as .h5: float64 affine, so the vertices are the same to the last digit).
   write_image(read_image_frame<float>(dicom, 19), dir / "ed.h5");
-  r = test::run_tool("surface-from-mask", quoted(dicom) + quoted(dir / "a.obj") + "--iso 300 --frame 19 -q");
+  r = test::run_tool("surface-from-mask", quoted(dicom) + "-o " + quoted(dir / "a.obj") + "--iso 300 --frame 19 -q");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = test::run_tool("surface-from-mask", quoted(dir / "ed.h5") + quoted(dir / "b.obj") + "--iso 300 -q");
+  r = test::run_tool("surface-from-mask", quoted(dir / "ed.h5") + "-o " + quoted(dir / "b.obj") + "--iso 300 -q");
   ASSERT_EQ(r.status, 0) << r.output;
-  std::ifstream a(dir / "a.obj"), b(dir / "b.obj");
-  const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  // The geometry, not the '#' lines (each file records the command that made it).
+  auto geometry_lines = [](const fs::path& p) {
+    std::ifstream f(p);
+    std::string line, out;
+    while (std::getline(f, line))
+      if (line.rfind("#", 0) != 0) out += line + '\n';
+    return out;
+  };
+  const std::string sa = geometry_lines(dir / "a.obj"), sb = geometry_lines(dir / "b.obj");
   EXPECT_GT(sa.size(), 10000u);
   EXPECT_EQ(sa, sb);
-  // label-mesh: --frame picks a frame of --labels, so it needs --labels.
-  r = test::run_tool("label-mesh", quoted(dir / "m.h5") + quoted(dir / "n.h5") + "--frame 2");
+  // label-mesh: --frame picks a frame of --label-image, so it needs --label-image.
+  r = test::run_tool("label-mesh", quoted(dir / "m.h5") + "-o " + quoted(dir / "n.h5") + "--frame 2");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("--frame"), std::string::npos) << r.output;
 }

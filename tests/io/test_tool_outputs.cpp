@@ -33,9 +33,9 @@ TEST(ToolOutputs, AnXdmfInputIsNotOverwrittenThroughItsH5) {
   const std::string h5 = slurp(d / "m.h5"), xdmf = slurp(d / "m.xdmf");
   const std::string m = (d / "m").string();
   for (const auto& [tool, args] : std::vector<std::pair<std::string, std::string>>{
-           {"label-mesh", "'" + m + ".xdmf' '" + m + ".h5'"},
-           {"map-fibres", "'" + m + ".xdmf' '" + m + ".h5'"},
-           {"label-mesh", "'" + m + ".h5' '" + m + ".xdmf'"},
+           {"label-mesh", "'" + m + ".xdmf' -o '" + m + ".h5'"},
+           {"map-fibres", "'" + m + ".xdmf' -o '" + m + ".h5'"},
+           {"label-mesh", "'" + m + ".h5' -o '" + m + ".xdmf'"},
            // the model d/series.h5 + d/series.xdmf, and make-phantom writes d/series.h5
            {"make-phantom", "--motion-of '" + (d / "series.xdmf").string() + "' --out '" + d.string() +
                                 "' --frames 2 --no-surfaces -q"}}) {

@@ -42,7 +42,7 @@ TEST(TetraFromSurface, SphereToVtuReadByMeshio) {
   const auto dir = test::temp_dir();
   const TriMesh sphere = test::sphere(3, 10);
   write_surface(sphere, dir / "sphere.ply");
-  const auto r = run_tool("tetra-from-surface", q(dir / "sphere.ply") + " " + q(dir / "sphere.vtu") +
+  const auto r = run_tool("tetra-from-surface", q(dir / "sphere.ply") + " -o " + q(dir / "sphere.vtu") +
                                                     " --cell-size 2 --facet-size 2 --facet-distance 0.2 --quality " +
                                                     q(dir / "quality.json"));
   ASSERT_EQ(r.status, 0) << r.output;
@@ -76,22 +76,22 @@ TEST(TetraFromSurface, BadInputsExitTwoWithoutOutput) {
   TriMesh open = test::sphere(2, 10);
   open.F.conservativeResize(open.F.rows() - 1, 3);
   write_surface(open, dir / "open.ply");
-  auto r = run_tool("tetra-from-surface", q(dir / "open.ply") + " " + q(dir / "out.vtu"));
+  auto r = run_tool("tetra-from-surface", q(dir / "open.ply") + " -o " + q(dir / "out.vtu"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("open.ply"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("not closed"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "out.vtu"));
 
   write_surface(test::sphere(2, 10), dir / "good.ply");
-  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --facet-angle 35");
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " -o " + q(dir / "out.vtu") + " --facet-angle 35");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("facet_angle"), std::string::npos) << r.output;
-  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --cell-size 0");
+  EXPECT_NE(r.output.find("--facet-angle"), std::string::npos) << r.output;
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " -o " + q(dir / "out.vtu") + " --cell-size -2");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("--cell-size"), std::string::npos) << r.output;
-  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "out.vtu") + " --facet-size -1");
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " -o " + q(dir / "out.vtu") + " --facet-size -1");
   EXPECT_EQ(r.status, 2) << r.output;
-  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " " + q(dir / "good.ply"));
+  r = run_tool("tetra-from-surface", q(dir / "good.ply") + " -o " + q(dir / "good.ply"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir / "out.vtu"));
 }
@@ -102,7 +102,7 @@ TEST(SurfaceFromMask, BallSurfaceClosedWithItsVolume) {
   Mask3 m = L.like<std::uint8_t>(0);
   for (std::size_t i = 0; i < L.size(); ++i) m[i] = L[i] != 0;  // ball of radius 11
   write_image(m, dir / "ball.nii.gz");
-  const auto r = run_tool("surface-from-mask", q(dir / "ball.nii.gz") + " " + q(dir / "ball.stl") +
+  const auto r = run_tool("surface-from-mask", q(dir / "ball.nii.gz") + " -o " + q(dir / "ball.stl") +
                                                    " --smooth 5 --decimate-faces 1000");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto py = run_python(R"(
@@ -130,7 +130,7 @@ print(len(F), int(np.all(cnt == 2)), vol)
 TEST(SurfaceFromMask, EmptyMaskExitsTwo) {
   const auto dir = test::temp_dir();
   write_image(Mask3(Vec3i(8, 8, 8), Vec3(1, 1, 1), 0), dir / "empty.nii.gz");
-  const auto r = run_tool("surface-from-mask", q(dir / "empty.nii.gz") + " " + q(dir / "s.ply"));
+  const auto r = run_tool("surface-from-mask", q(dir / "empty.nii.gz") + " -o " + q(dir / "s.ply"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("empty"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "s.ply"));
@@ -199,7 +199,7 @@ TEST(MeshFromImage, BadInputsExitTwoWithoutOutput) {
   EXPECT_EQ(r.status, 2) << r.output;
   r = run_tool("mesh-from-image", q(dir / "labels.nii.gz") + " --labels 1 --facet-angle 45 --out " + q(dir / "out"));
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("facet_angle"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--facet-angle"), std::string::npos) << r.output;
   r = run_tool("mesh-from-image", q(dir / "missing.nii.gz") + " --labels 1 --out " + q(dir / "out"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir / "out" / "heart.h5"));
