@@ -67,24 +67,26 @@ struct Tally {
   int runs = 0, refused = 0, contained = 0, accepted = 0;
 };
 
-// Runs heart-report on (model, series); `damaged` is the one that was changed.
-void expect_no_crash(const fs::path& model, const fs::path& series, const fs::path& damaged, const fs::path& out,
-                     const std::string& what, Tally& t) {
-  const auto r = test::run_tool("heart-report", "'" + model.string() + "' '" + series.string() + "' --out '" +
-                                                   out.string() + "' --no-strain --no-thickness -q");
+// Reads the damaged file with the library reader the tools use (read_heart_model or
+// read_time_series, each containing libhdf5 in a checking child): it must return or throw an
+// InputError naming the file, never crash, hang or throw anything else. (In-process: a spawned
+// heart-report per damaged file cost 40 s of CI for the same check; the tools' exit 2 on such a
+// file is FilesThatSegfaultedLibhdf5AreInputErrors below.)
+void expect_no_crash(const fs::path& damaged, bool model_side, const std::string& what, Tally& t) {
   ++t.runs;
-  EXPECT_TRUE(r.status == 0 || r.status == 2) << what << ": exit " << r.status << "\n" << r.output;
-  if (r.status == 2) {
-    // The damaged file is named, unless the damage left it valid and the report itself refused
-    // the cube (then the message names the model).
-    EXPECT_TRUE(r.output.find(damaged.string()) != std::string::npos ||
-                r.output.find(model.string()) != std::string::npos)
-        << what << ": " << r.output;
-    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << what << ": " << r.output;
-    ++t.refused;
-    if (r.output.find("damaged HDF5 file") != std::string::npos) ++t.contained;
-  } else if (r.status == 0) {
+  try {
+    if (model_side)
+      (void)read_heart_model(damaged);
+    else
+      (void)read_time_series(damaged);
     ++t.accepted;
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(damaged.string()), std::string::npos) << what << ": " << m;
+    ++t.refused;
+    if (m.find("damaged HDF5 file") != std::string::npos) ++t.contained;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << what << ": not an InputError: " << e.what();
   }
 }
 
@@ -95,18 +97,16 @@ Tally damage_and_read(const fs::path& dir, const fs::path& good_model, const fs:
   const std::string bytes = slurp(original);
   EXPECT_GT(bytes.size(), 1000u);
   const fs::path bad = dir / (model_side ? "bad_model.h5" : "bad_series.h5");
-  const fs::path model = model_side ? bad : good_model;
-  const fs::path series = model_side ? good_series : bad;
   Tally t;
   for (std::size_t off = 0; off < bytes.size(); off += stride) {
     std::string b = bytes;
     b[off] = static_cast<char>(b[off] ^ static_cast<char>(0x5A + 37 * (off % 7)));
     spit(bad, b);
-    expect_no_crash(model, series, bad, dir / "out", "byte " + std::to_string(off) + " flipped", t);
+    expect_no_crash(bad, model_side, "byte " + std::to_string(off) + " flipped", t);
   }
   for (int k = 1; k <= 8; ++k) {
     spit(bad, bytes.substr(0, bytes.size() * k / 9));
-    expect_no_crash(model, series, bad, dir / "out", "cut to " + std::to_string(k) + "/9", t);
+    expect_no_crash(bad, model_side, "cut to " + std::to_string(k) + "/9", t);
   }
   return t;
 }
@@ -121,7 +121,9 @@ TEST(Hdf5Damage, DamagedModelsNeverCrashTheReader) {
                                                      "' --out '" + (d / "out").string() + "' -q");
   EXPECT_EQ(ok.output.find("damaged"), std::string::npos) << ok.output;
   const Tally t = damage_and_read(d, d / "m.h5", d / "s.h5", true, 97);
-  EXPECT_GT(t.refused, t.runs / 4) << t.refused << " of " << t.runs << " refused";
+  // Most flips land in raw data and leave a valid file, which the reader accepts (it checks
+  // shapes, ranges and finiteness); the rest reached the structures and were refused.
+  EXPECT_GT(t.refused, 10) << t.refused << " of " << t.runs << " refused";
   std::cout << "model: " << t.runs << " damaged files, " << t.refused << " refused (" << t.contained
             << " contained libhdf5 crashes or loops), " << t.accepted << " read\n";
 }
@@ -132,7 +134,7 @@ TEST(Hdf5Damage, DamagedSeriesNeverCrashTheReader) {
   write_heart_model(hm, d / "m.h5");
   write_series(hm.mesh, d / "s.h5");
   const Tally t = damage_and_read(d, d / "m.h5", d / "s.h5", false, 131);
-  EXPECT_GT(t.refused, t.runs / 4) << t.refused << " of " << t.runs << " refused";
+  EXPECT_GT(t.refused, 10) << t.refused << " of " << t.runs << " refused";  // as for the model
   std::cout << "series: " << t.runs << " damaged files, " << t.refused << " refused (" << t.contained
             << " contained libhdf5 crashes or loops), " << t.accepted << " read\n";
 }

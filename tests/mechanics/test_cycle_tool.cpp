@@ -24,22 +24,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The sample heart, meshed once per test process (ctest runs each test in its own process, in
-/// parallel: a folder shared between processes was removed by one while another read it).
+/// The sample heart (35k tets, the atlas's zones), meshed once per build tree and shared by the
+/// test processes (test::shared_case).
 const fs::path& sample_heart() {
-  static const fs::path model = [] {
-    const fs::path d = fs::path(PROHEART_BINARY_DIR) / "test-output" /
-                       ("cycle-sample-heart-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
+  static const fs::path model = test::shared_case("cycle-sample-heart", {"mesh-from-image"}, [](const fs::path& d) {
     const auto r = test::run_tool("mesh-from-image", "'" + std::string(PROHEART_SOURCE_DIR) +
                                                          "/sample_data/static/labels.nii.gz' --labels 1 --atlas '" +
                                                          std::string(PROHEART_SOURCE_DIR) +
-                                                         "/sample_data/atlas/atlas_zones.nii.gz' -q --out '" +
+                                                         "/sample_data/atlas/atlas_zones.nii.gz' -q -o '" +
                                                          (d / "sample").string() + "'");
-    EXPECT_EQ(r.status, 0) << r.output;
-    return d / "sample" / "heart.h5";
-  }();
+    ASSERT_EQ(r.status, 0) << r.output;
+  }) / "sample" / "heart.h5";
+  return model;
+}
+
+/// The sample heart meshed coarse (5 mm cells, ~11k tets), for the calibration tests: a search
+/// of several beats, whose property (the target EF reached, a numerical failure searched below)
+/// does not depend on the resolution.
+const fs::path& coarse_sample_heart() {
+  static const fs::path model = test::shared_case("cycle-coarse-heart", {"mesh-from-image"}, [](const fs::path& d) {
+    const auto r = test::run_tool("mesh-from-image", "'" + std::string(PROHEART_SOURCE_DIR) +
+                                                         "/sample_data/static/labels.nii.gz' --labels 1 --cell-size 5 "
+                                                         "--facet-size 5 --decimate-faces 4000 -q -o '" +
+                                                         (d / "coarse").string() + "'");
+    ASSERT_EQ(r.status, 0) << r.output;
+  }) / "coarse" / "heart.h5";
   return model;
 }
 
@@ -216,7 +225,7 @@ TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
   const std::string q = "'" + d.string() + "'";
   std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 40},
                                        "outputs": {"save_interval_ms": 20}})";
-  auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run");
+  auto r = test::run_tool("simulate-heart", "'" + coarse_sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json s = read_json(d / "run" / "summary.json");
   const double ef = s["mechanics"]["lv"]["ef_percent"].get<double>();
