@@ -1,12 +1,16 @@
 #include "core/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
 
 #include "core/error.h"
+#include "core/log.h"
 
 namespace proheart {
 namespace fs = std::filesystem;
@@ -92,9 +96,44 @@ void require_not_an_input(const fs::path& output, const std::vector<fs::path>& i
 void create_output_folder(const fs::path& dir) {
   check_output_folder(dir);
   std::error_code ec;
-  if (fs::is_directory(dir, ec)) return;
+  if (fs::is_directory(dir, ec)) {
+    remove_stale_temporaries(dir);
+    return;
+  }
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir.string(), "output", "cannot create the folder: " + ec.message());
+}
+
+long atomic_temp_pid(const std::string& name) {
+  // "." + stem + ".tmp" + pid + "-" + counter + ext, ext empty or starting with '.'.
+  if (name.size() < 8 || name[0] != '.') return -1;
+  for (std::size_t at = name.rfind(".tmp"); at != std::string::npos && at > 0; at = name.rfind(".tmp", at - 1)) {
+    std::size_t i = at + 4, j = i;
+    while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j]))) ++j;
+    if (j == i || j - i > 9 || j >= name.size() || name[j] != '-') continue;
+    std::size_t k = j + 1, l = k;
+    while (l < name.size() && std::isdigit(static_cast<unsigned char>(name[l]))) ++l;
+    if (l == k || (l < name.size() && name[l] != '.')) continue;
+    return std::stol(name.substr(i, j - i));
+  }
+  return -1;
+}
+
+int remove_stale_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  int removed = 0;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const long pid = atomic_temp_pid(name);
+    if (pid <= 0 || !it->is_regular_file(ec)) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // running (or not ours to ask)
+    std::error_code rec;
+    if (fs::remove(it->path(), rec)) {
+      ++removed;
+      PROHEART_INFO("removed " << it->path().string() << ", a temporary of process " << pid << " that is gone");
+    }
+  }
+  return removed;
 }
 
 void check_output_folder(const fs::path& dir) {

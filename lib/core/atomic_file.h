@@ -38,7 +38,17 @@ std::filesystem::path hdf5_path_for(const std::filesystem::path& p);
 
 /// Creates the output folder `dir` and its parents (no-op if it exists). InputError (field
 /// "output", naming the path) if it or a parent is a regular file, or it cannot be created.
+/// Removes the stale temporaries in it (remove_stale_temporaries).
 void create_output_folder(const std::filesystem::path& dir);
+
+/// The process id in an AtomicFile temporary's name (".NAME.tmpPID-N.ext"), or -1 if `name` is
+/// not one.
+long atomic_temp_pid(const std::string& name);
+
+/// Removes the AtomicFile temporaries in `dir` (not below it) whose writing process is gone
+/// (kill(pid, 0) fails with ESRCH): what a killed run left. A temporary of a running process
+/// (or of a process that reuses a dead one's id) is left alone. Returns how many were removed.
+int remove_stale_temporaries(const std::filesystem::path& dir);
 
 /// The checks of create_output_folder without creating anything, for tools to fail before
 /// their work rather than after it.
