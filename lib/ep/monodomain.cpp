@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/hdf5.h"
 #include "core/log.h"
 #include "fem/spectral_bound.h"
 
@@ -250,17 +251,71 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
     R.probe_times_ms.push_back(t_ms);
     for (std::size_t q = 0; q < st.probes.size(); ++q) R.probe_u[q].push_back(u[st.probes[q]]);
   };
-  if (st.save_interval_ms > 0) {
-    save_frame(0);
-    next_save = st.save_interval_ms;
+  // The state at the end of `steps_done` steps, for a checkpoint.
+  const Checkpointing<EpState>& ck = st.checkpointing;
+  long cg_iterations_before = 0, cg_solves_before_resume = 0;
+  double wall_before = 0;
+  auto make_state = [&](long steps_done, bool finished, double wall_ms) {
+    EpState S;
+    S.step = steps_done;
+    S.finished = finished;
+    S.u = u;
+    S.z = z;
+    S.activation_ms = R.activation_ms;
+    S.repolarisation_ms = R.repolarisation_ms;
+    S.activation_count = R.activation_count;
+    S.frame_times_ms = R.frame_times_ms;
+    S.frames_u = R.frames_u;
+    S.probe_times_ms = R.probe_times_ms;
+    S.probe_u = R.probe_u;
+    S.next_save_ms = next_save;
+    S.max_abs_u = R.max_abs_u;
+    S.cg_iterations = cg_iterations_before + (cg_ ? cg_->total_iterations() - cg_before : 0);
+    S.cg_solves = cg_solves_before_resume + (cg_ ? cg_->solves() - cg_solves_before : 0);
+    S.wall_ms = wall_before + wall_ms;
+    return S;
+  };
+  long first_step = 0;
+  bool finished = false;
+  if (const EpState* S = ck.resume) {
+    PROHEART_REQUIRE(S->u.size() == n && S->z.size() == n && S->activation_ms.size() == static_cast<std::size_t>(n) &&
+                         S->repolarisation_ms.size() == static_cast<std::size_t>(n) &&
+                         S->activation_count.size() == static_cast<std::size_t>(n) &&
+                         S->probe_u.size() == st.probes.size() && S->step >= 0 && S->step <= nsteps,
+                     src, "checkpoint", "the Aliev-Panfilov state does not fit this mesh and run");
+    u = S->u;
+    z = S->z;
+    R.activation_ms = S->activation_ms;
+    R.repolarisation_ms = S->repolarisation_ms;
+    R.activation_count = S->activation_count;
+    R.frame_times_ms = S->frame_times_ms;
+    R.frames_u = S->frames_u;
+    R.probe_times_ms = S->probe_times_ms;
+    R.probe_u = S->probe_u;
+    next_save = S->next_save_ms;
+    R.max_abs_u = S->max_abs_u;
+    cg_iterations_before = S->cg_iterations;
+    cg_solves_before_resume = S->cg_solves;
+    wall_before = S->wall_ms;
+    first_step = S->step;
+    finished = S->finished;
+    if (finished) R.steps = S->step;
+    PROHEART_INFO("aliev-panfilov: resumed at step " << first_step << " (t = " << first_step * p_.dt_ms << " ms)"
+                                                     << (finished ? ", the run was complete" : ""));
+  } else {
+    if (st.save_interval_ms > 0) {
+      save_frame(0);
+      next_save = st.save_interval_ms;
+    }
+    record_probes(0);
   }
-  record_probes(0);
+  double last_checkpoint_ms = first_step * p_.dt_ms;
 
   std::unique_ptr<Progress> progress;
   if (st.progress) progress = std::make_unique<Progress>("aliev-panfilov " + scheme_name(p_.scheme), nsteps);
   Stopwatch watch;
   const double safe_ms = 0.5 * p_.dt_ms;
-  for (long step = 0; step < nsteps; ++step) {
+  for (long step = first_step; !finished && step < nsteps; ++step) {
     cur_step = step;
     const double t0 = step * p_.dt_ms;
     // Stimulus current of this step.
@@ -346,17 +401,74 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       R.steps = step + 1;
       break;
     }
+    if (ck.enabled() && step + 1 < nsteps && t1 >= last_checkpoint_ms + ck.interval_ms - 1e-9 * p_.dt_ms) {
+      ck.save(make_state(step + 1, false, watch.elapsed_ms()));
+      last_checkpoint_ms = t1;
+    }
   }
   if (progress) progress->finish();
   if (R.steps == 0) R.steps = nsteps;
-  R.wall_ms = watch.elapsed_ms();
-  if (cg_ && cg_->solves() > cg_solves_before)
-    R.mean_linear_iterations = static_cast<double>(cg_->total_iterations() - cg_before) /
-                               static_cast<double>(cg_->solves() - cg_solves_before);
+  R.wall_ms = wall_before + watch.elapsed_ms();
+  if (ck.enabled() && !finished) ck.save(make_state(R.steps, true, watch.elapsed_ms()));
+  const long its = cg_iterations_before + (cg_ ? cg_->total_iterations() - cg_before : 0);
+  const long solves = cg_solves_before_resume + (cg_ ? cg_->solves() - cg_solves_before : 0);
+  if (solves > 0) R.mean_linear_iterations = static_cast<double>(its) / static_cast<double>(solves);
   for (Eigen::Index i = 0; i < n; ++i)
     if (R.activation_ms[i] >= 0 && R.repolarisation_ms[i] >= 0)
       R.apd_ms[i] = R.repolarisation_ms[i] - R.activation_ms[i];
   return R;
+}
+
+void write_ep_state(h5::File& f, const std::string& g, const EpState& s) {
+  f.create_group(g);
+  f.write_attribute(g, "step", static_cast<std::int64_t>(s.step));
+  f.write_attribute(g, "finished", static_cast<std::int64_t>(s.finished));
+  f.write_attribute(g, "next_save_ms", s.next_save_ms);
+  f.write_attribute(g, "max_abs_u", s.max_abs_u);
+  f.write_attribute(g, "cg_iterations", static_cast<std::int64_t>(s.cg_iterations));
+  f.write_attribute(g, "cg_solves", static_cast<std::int64_t>(s.cg_solves));
+  f.write_attribute(g, "wall_ms", s.wall_ms);
+  f.write_attribute(g, "frames", static_cast<std::int64_t>(s.frames_u.size()));
+  f.write_attribute(g, "probes", static_cast<std::int64_t>(s.probe_u.size()));
+  ckpt::write(f, g + "/u", s.u);
+  ckpt::write(f, g + "/z", s.z);
+  ckpt::write(f, g + "/activation_ms", s.activation_ms);
+  ckpt::write(f, g + "/repolarisation_ms", s.repolarisation_ms);
+  ckpt::write(f, g + "/activation_count", s.activation_count);
+  ckpt::write(f, g + "/frame_times_ms", s.frame_times_ms);
+  std::vector<float> frames;
+  for (const auto& fr : s.frames_u) frames.insert(frames.end(), fr.begin(), fr.end());
+  ckpt::write(f, g + "/frames_u", frames);
+  ckpt::write(f, g + "/probe_times_ms", s.probe_times_ms);
+  for (std::size_t q = 0; q < s.probe_u.size(); ++q) ckpt::write(f, g + "/probe_u/" + std::to_string(q), s.probe_u[q]);
+}
+
+EpState read_ep_state(const h5::File& f, const std::string& g, Eigen::Index n) {
+  EpState s;
+  PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: not a checkpoint of an Aliev-Panfilov run");
+  s.step = f.read_int_attribute(g, "step");
+  s.finished = f.read_int_attribute(g, "finished") != 0;
+  s.next_save_ms = f.read_double_attribute(g, "next_save_ms");
+  s.max_abs_u = f.read_double_attribute(g, "max_abs_u");
+  s.cg_iterations = f.read_int_attribute(g, "cg_iterations");
+  s.cg_solves = f.read_int_attribute(g, "cg_solves");
+  s.wall_ms = f.read_double_attribute(g, "wall_ms");
+  const std::int64_t frames = f.read_int_attribute(g, "frames"), probes = f.read_int_attribute(g, "probes");
+  PROHEART_REQUIRE(s.step >= 0 && frames >= 0 && probes >= 0 && probes < (1 << 20), f.name(), g, "bad counts");
+  s.u = ckpt::read_eigen(f, g + "/u", n);
+  s.z = ckpt::read_eigen(f, g + "/z", n);
+  s.activation_ms = ckpt::read_doubles(f, g + "/activation_ms", n);
+  s.repolarisation_ms = ckpt::read_doubles(f, g + "/repolarisation_ms", n);
+  s.activation_count = ckpt::read_ints(f, g + "/activation_count", n);
+  s.frame_times_ms = ckpt::read_doubles(f, g + "/frame_times_ms", frames);
+  const std::vector<float> all = ckpt::read_floats(f, g + "/frames_u", frames * n);
+  for (std::int64_t k = 0; k < frames; ++k)
+    s.frames_u.emplace_back(all.begin() + k * n, all.begin() + (k + 1) * n);
+  s.probe_times_ms = ckpt::read_doubles(f, g + "/probe_times_ms");
+  for (std::int64_t q = 0; q < probes; ++q)
+    s.probe_u.push_back(ckpt::read_doubles(f, g + "/probe_u/" + std::to_string(q),
+                                           static_cast<long>(s.probe_times_ms.size())));
+  return s;
 }
 
 }  // namespace proheart

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "ep/aliev_panfilov.h"
 #include "fem/p1.h"
 #include "fem/jacobi_pcg.h"
@@ -79,6 +80,31 @@ struct MonodomainParams {
   double cg_rel_tol = 1e-7;
 };
 
+/// Everything a run needs to go on from the end of a step (a checkpoint, core/checkpoint.h):
+/// the fields, the event maps and counts, the frames and probes recorded so far, the time. The
+/// stimulus current of a step is a function of its time alone (no other bookkeeping), and the
+/// CG solves are warm-started from u, so u and z are the whole state of every scheme.
+struct EpState {
+  long step = 0;                 ///< steps done (the next step starts at step * dt_ms)
+  bool finished = false;         ///< the run is complete (the result is all here)
+  Eigen::VectorXd u, z;          ///< #N (model units)
+  std::vector<double> activation_ms, repolarisation_ms;  ///< #N, -1 not yet
+  std::vector<int> activation_count;                     ///< #N
+  std::vector<double> frame_times_ms;
+  std::vector<std::vector<float>> frames_u;
+  std::vector<double> probe_times_ms;
+  std::vector<std::vector<double>> probe_u;
+  double next_save_ms = 0;
+  double max_abs_u = 0;
+  long cg_iterations = 0, cg_solves = 0;  ///< since the start of the run
+  double wall_ms = 0;                     ///< stepping time before the checkpoint
+};
+
+/// Writes `s` into `group` of a checkpoint file / reads it back (InputError naming the file and
+/// dataset for a missing or mis-sized entry; `nodes` is the mesh's node count).
+void write_ep_state(h5::File& f, const std::string& group, const EpState& s);
+EpState read_ep_state(const h5::File& f, const std::string& group, Eigen::Index nodes);
+
 struct EpRunSettings {
   double duration_ms = 500;        ///< simulated time (ms)
   std::vector<Stimulus> stimuli;
@@ -87,6 +113,9 @@ struct EpRunSettings {
   bool progress = false;           ///< progress line on stderr
   /// Stop early, once every one of these nodes has activated (empty: run for duration_ms).
   std::vector<int> stop_when_activated;
+  /// Checkpoints every interval of simulated time, and a resume from one (its state is
+  /// `finished` once the run is complete: run() then returns its result without a step).
+  Checkpointing<EpState> checkpointing;
 };
 
 /// Per-node maps in ms; -1 where the event did not happen within the run.
@@ -116,7 +145,8 @@ class MonodomainSolver {
   MonodomainSolver(const MonodomainSolver&) = delete;
   MonodomainSolver& operator=(const MonodomainSolver&) = delete;
 
-  /// Runs from rest (u = z = 0). Throws InputError for bad stimuli, NumericalError on blow-up.
+  /// Runs from rest (u = z = 0), or from settings.checkpointing.resume. Throws InputError for
+  /// bad stimuli, NumericalError on blow-up.
   EpResult run(const EpRunSettings& settings) const;
 
   /// Largest eigenvalue of M^-1 K (per model unit), power-iteration estimate.
