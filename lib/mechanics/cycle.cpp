@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "core/error.h"
+#include "core/hdf5.h"
 #include "core/log.h"
 
 namespace proheart {
@@ -230,6 +231,8 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     while (next_save <= t + 1e-9 * dt) next_save += settings.save_interval_ms;
   };
 
+  const Checkpointing<BeatState>& ck = settings.checkpointing;
+  const BeatState* resume = ck.resume;
   // Start: the equilibrium under the atrial pressures (preload), or rest.
   Points P = mesh.points;
   const Triangles* base = heart.surfaces.count("base") ? &heart.surfaces.at("base") : nullptr;
@@ -248,7 +251,32 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     return F;
   };
   Eigen::VectorXd F0 = Eigen::VectorXd::Zero(nd);
-  if (!vents.empty() && cycle.preload) {
+  long first_step = 0;
+  if (resume) {
+    // From a checkpoint: the state replaces the preload and the first steps.
+    PROHEART_REQUIRE(resume->ventricles.size() == vents.size() &&
+                         (contr ? resume->sigma_kPa.size() == static_cast<std::size_t>(mesh.tet_count())
+                                : resume->sigma_kPa.empty()) &&
+                         resume->step >= 0 && resume->step <= nsteps,
+                     src, "checkpoint", "the beat's state does not fit this model and scene");
+    stepper.restore(resume->stepper);
+    if (contr) contr->set_sigma(resume->sigma_kPa);
+    for (std::size_t j = 0; j < vents.size(); ++j) {
+      const auto& r = resume->ventricles[j];
+      vents[j].phase = static_cast<CyclePhase>(r.phase);
+      vents[j].pressure = r.pressure_kPa;
+      vents[j].arterial = r.arterial_kPa;
+      vents[j].held_volume = r.held_volume_mm3;
+    }
+    P = stepper.positions();
+    for (auto& v : vents) measure(v, P);
+    const std::string describe = R.describe;
+    R = resume->record;
+    R.describe = describe;
+    next_save = resume->next_save_ms;
+    first_step = resume->step;
+    PROHEART_INFO("mechanics: resumed the beat at step " << first_step << " (t = " << stepper.time_ms() << " ms)");
+  } else if (!vents.empty() && cycle.preload) {
     // The pressures follow the wall: a few passes reach the loaded equilibrium.
     Eigen::VectorXd U0;
     for (int pass = 0; pass < 4; ++pass) {
@@ -276,8 +304,22 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
                                                            << stepper.velocity().cwiseAbs().maxCoeff() << " mm/ms");
     }
   }
-  record(0.0);
-  save(0.0);
+  if (!resume) {
+    record(0.0);
+    save(0.0);
+  }
+  auto state = [&](long steps_done) {
+    BeatState S;
+    S.step = steps_done;
+    S.next_save_ms = next_save;
+    S.stepper = stepper.state();
+    if (contr) S.sigma_kPa = contr->sigma_kPa();
+    for (const auto& v : vents)
+      S.ventricles.push_back({static_cast<int>(v.phase), v.pressure, v.arterial, v.held_volume});
+    S.record = R;
+    return S;
+  };
+  double last_checkpoint_ms = stepper.time_ms();
   auto transition = [&](Ventricle& v, CyclePhase to, double t) {
     v.phase = to;
     if (to == CyclePhase::isovolumetric_contraction || to == CyclePhase::isovolumetric_relaxation)
@@ -288,7 +330,7 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   };
   Progress progress("mechanics", static_cast<std::size_t>(nsteps));
   std::vector<CavityCoupling> couplings;
-  for (long k = 0; k < nsteps; ++k) {
+  for (long k = first_step; k < nsteps; ++k) {
     const double t0 = stepper.time_ms(), t1 = t0 + dt;
     if (contr) contr->advance(t0, dt);
     if (cycle.mode == CycleParams::Mode::schedule)
@@ -375,6 +417,10 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
     if (settings.stop_after_lv_ejection && !vents.empty() &&
         vents[0].phase == CyclePhase::isovolumetric_relaxation)
       break;
+    if (ck.enabled() && k + 1 < nsteps && t1 >= last_checkpoint_ms + ck.interval_ms - 1e-9 * dt) {
+      ck.save(state(k + 1));
+      last_checkpoint_ms = t1;
+    }
   }
   if (settings.progress) progress.finish();
   R.steps = stepper.steps();
@@ -392,6 +438,77 @@ BeatResult run_beat(const HeartGeometry& heart, const DynamicsParams& dynamics, 
   return R;
 }
 
+void write_beat_state(h5::File& f, const std::string& g, const BeatState& s) {
+  f.create_group(g);
+  f.write_attribute(g, "step", static_cast<std::int64_t>(s.step));
+  f.write_attribute(g, "next_save_ms", s.next_save_ms);
+  write_dynamics_state(f, g + "/stepper", s.stepper);
+  ckpt::write(f, g + "/sigma_kPa", s.sigma_kPa);
+  std::vector<double> vs;
+  for (const auto& v : s.ventricles) vs.insert(vs.end(), {static_cast<double>(v.phase), v.pressure_kPa, v.arterial_kPa, v.held_volume_mm3});
+  ckpt::write(f, g + "/ventricles", vs);
+  const BeatResult& r = s.record;
+  const std::string rg = g + "/record";
+  f.create_group(rg);
+  ckpt::write(f, rg + "/times_ms", r.times_ms);
+  ckpt::write(f, rg + "/lv_volume_mm3", r.lv_volume_mm3);
+  ckpt::write(f, rg + "/rv_volume_mm3", r.rv_volume_mm3);
+  ckpt::write(f, rg + "/lv_pressure_kPa", r.lv_pressure_kPa);
+  ckpt::write(f, rg + "/rv_pressure_kPa", r.rv_pressure_kPa);
+  ckpt::write(f, rg + "/lv_arterial_kPa", r.lv_arterial_kPa);
+  ckpt::write(f, rg + "/rv_arterial_kPa", r.rv_arterial_kPa);
+  auto phases = [](const std::vector<CyclePhase>& p) {
+    std::vector<int> o;
+    for (auto x : p) o.push_back(static_cast<int>(x));
+    return o;
+  };
+  ckpt::write(f, rg + "/lv_phase", phases(r.lv_phase));
+  ckpt::write(f, rg + "/rv_phase", phases(r.rv_phase));
+  ckpt::write(f, rg + "/mean_sigma_kPa", r.mean_sigma_kPa);
+  nlohmann::json tr = nlohmann::json::array();
+  for (const auto& [t, what] : r.transitions) tr.push_back({t, what});
+  f.write_attribute(rg, "transitions", tr.dump());
+}
+
+BeatState read_beat_state(const h5::File& f, const std::string& g, Eigen::Index n, Eigen::Index m) {
+  PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: no beat state");
+  BeatState s;
+  s.step = f.read_int_attribute(g, "step");
+  s.next_save_ms = f.read_double_attribute(g, "next_save_ms");
+  s.stepper = read_dynamics_state(f, g + "/stepper", 3 * n);
+  s.sigma_kPa = ckpt::read_doubles(f, g + "/sigma_kPa");
+  PROHEART_REQUIRE(s.sigma_kPa.empty() || s.sigma_kPa.size() == static_cast<std::size_t>(m), f.name(), g + "/sigma_kPa",
+                   "expected " << m << " values (one per tet), got " << s.sigma_kPa.size());
+  const std::vector<double> vs = ckpt::read_doubles(f, g + "/ventricles");
+  PROHEART_REQUIRE(vs.size() % 4 == 0 && vs.size() <= 8, f.name(), g + "/ventricles", "expected 4 values per ventricle");
+  for (std::size_t j = 0; j < vs.size(); j += 4) {
+    PROHEART_REQUIRE(vs[j] >= 0 && vs[j] <= 3, f.name(), g + "/ventricles", "bad phase " << vs[j]);
+    s.ventricles.push_back({static_cast<int>(vs[j]), vs[j + 1], vs[j + 2], vs[j + 3]});
+  }
+  const std::string rg = g + "/record";
+  BeatResult& r = s.record;
+  r.times_ms = ckpt::read_doubles(f, rg + "/times_ms");
+  const long k = static_cast<long>(r.times_ms.size());
+  const long kl = s.ventricles.size() >= 1 ? k : 0, kr = s.ventricles.size() >= 2 ? k : 0;
+  r.lv_volume_mm3 = ckpt::read_doubles(f, rg + "/lv_volume_mm3", kl);
+  r.rv_volume_mm3 = ckpt::read_doubles(f, rg + "/rv_volume_mm3", kr);
+  r.lv_pressure_kPa = ckpt::read_doubles(f, rg + "/lv_pressure_kPa", kl);
+  r.rv_pressure_kPa = ckpt::read_doubles(f, rg + "/rv_pressure_kPa", kr);
+  r.lv_arterial_kPa = ckpt::read_doubles(f, rg + "/lv_arterial_kPa", kl);
+  r.rv_arterial_kPa = ckpt::read_doubles(f, rg + "/rv_arterial_kPa", kr);
+  for (int p : ckpt::read_ints(f, rg + "/lv_phase", kl)) r.lv_phase.push_back(static_cast<CyclePhase>(p & 3));
+  for (int p : ckpt::read_ints(f, rg + "/rv_phase", kr)) r.rv_phase.push_back(static_cast<CyclePhase>(p & 3));
+  r.mean_sigma_kPa = ckpt::read_doubles(f, rg + "/mean_sigma_kPa", k);
+  PROHEART_REQUIRE(k > 0, f.name(), rg + "/times_ms", "an empty record");
+  try {
+    for (const auto& e : nlohmann::json::parse(f.read_string_attribute(rg, "transitions")))
+      r.transitions.emplace_back(e.at(0).get<double>(), e.at(1).get<std::string>());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(f.name(), rg + "/@transitions", std::string("invalid: ") + e.what());
+  }
+  return s;
+}
+
 double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynamics, ContractionParams contraction,
                         const DepolarisationIntervals& intervals, const CycleParams& cycle, BeatSettings settings,
                         double target, double tol, double* ef_reached, int* runs, double sigma_max) {
@@ -401,6 +518,7 @@ double calibrate_sigma0(const HeartGeometry& heart, const DynamicsParams& dynami
                    "calibrating sigma0 to an ejection fraction needs an active cardiac cycle");
   settings.save_interval_ms = 0;
   settings.progress = false;
+  settings.checkpointing = {};  // the trial beats are not checkpointed (the result is)
   settings.stop_after_lv_ejection = cycle.mode == CycleParams::Mode::valves;
   int n = 0;
   // A beat that fails numerically (tets inverted beyond the tolerance) is taken as too strong a

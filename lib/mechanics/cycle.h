@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "analysis/cavity_volume.h"
+#include "core/checkpoint.h"
 #include "mechanics/contraction.h"
 #include "mechanics/dynamics.h"
 
@@ -100,6 +101,8 @@ struct HeartGeometry {
   std::string source = "model";  ///< for messages
 };
 
+struct BeatState;
+
 struct BeatSettings {
   double duration_ms = 800;          ///< one heartbeat (ms)
   double save_interval_ms = 10;      ///< frames (displacement, sigma_c) every interval; 0: none
@@ -110,6 +113,8 @@ struct BeatSettings {
   /// Stop when the LV enters isovolumetric relaxation (its smallest volume is then known): the
   /// ejection-fraction calibration runs only that far.
   bool stop_after_lv_ejection = false;
+  /// Checkpoints of the beat (core/checkpoint.h); a resumed beat skips the preload.
+  Checkpointing<BeatState> checkpointing;
 };
 
 /// One saved frame of a beat.
@@ -136,6 +141,27 @@ struct BeatResult {
   double lv_ef_percent = 0, rv_ef_percent = 0;          ///< (max V - min V) / max V over the beat
   std::string describe;                                 ///< the stepper's describe()
 };
+
+/// A beat at the end of a step (a checkpoint): the integrator's history, sigma_c, each
+/// ventricle's phase, pressures and Windkessel state, the record so far and the save clock.
+/// The cavity volumes, their gradients and loads are measured again from the displacement.
+struct BeatState {
+  long step = 0;                  ///< beat steps done (after the preload)
+  double next_save_ms = 0;
+  DynamicsState stepper;
+  std::vector<double> sigma_kPa;  ///< #M, empty for a passive beat
+  struct Ventricle {
+    int phase = 0;                ///< CyclePhase
+    double pressure_kPa = 0, arterial_kPa = 0, held_volume_mm3 = 0;
+  };
+  std::vector<Ventricle> ventricles;  ///< lv, then rv if the model has one
+  BeatResult record;              ///< times, volumes, pressures, phases, transitions so far
+};
+
+/// Writes `s` into `group` of a checkpoint file / reads it back (InputError naming the file and
+/// dataset for a missing or mis-sized entry).
+void write_beat_state(h5::File& f, const std::string& group, const BeatState& s);
+BeatState read_beat_state(const h5::File& f, const std::string& group, Eigen::Index nodes, Eigen::Index tets);
 
 /// Runs one beat. `frame` (if set) receives each saved frame as it is made (stream it to a
 /// series). Throws InputError for missing surfaces or bad parameters, NumericalError on blow-up.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/checkpoint.h"
 #include "core/error.h"
 #include "core/log.h"
 
@@ -304,6 +305,78 @@ std::vector<double> DynamicsStepper::step(const Eigen::VectorXd& F, const std::v
   t_ = t1;
   ++steps_;
   return pressures;
+}
+
+DynamicsState DynamicsStepper::state() const {
+  DynamicsState s;
+  s.t_ms = t_;
+  s.steps = steps_;
+  s.U = U_;
+  s.V = V_;
+  s.A = A_;
+  s.Um1 = Um1_;
+  s.Um2 = Um2_;
+  s.start_steps = impl_->start_steps;
+  s.factorisations = factorisations_;
+  s.inverted_steps = inverted_steps_;
+  s.max_inverted = max_inverted_;
+  return s;
+}
+
+void DynamicsStepper::restore(const DynamicsState& s) {
+  const Eigen::Index nd = 3 * mesh_->point_count();
+  PROHEART_REQUIRE(s.U.size() == nd && s.V.size() == nd && s.A.size() == nd && s.Um1.size() == nd && s.Um2.size() == nd,
+                   source_, "checkpoint", "the mechanics state has " << s.U.size() << " dofs, the mesh " << nd);
+  if (s.start_steps > 0 && !impl_->newmark) {
+    const double dt = p_.dt_ms;
+    impl_->newmark = factor_effective(4.0 / (dt * dt), 2.0 / dt, "newmark (houbolt's start)");
+  }
+  t_ = s.t_ms;
+  steps_ = s.steps;
+  U_ = s.U;
+  V_ = s.V;
+  A_ = s.A;
+  Um1_ = s.Um1;
+  Um2_ = s.Um2;
+  impl_->start_steps = s.start_steps;
+  factorisations_ = s.factorisations;
+  inverted_steps_ = s.inverted_steps;
+  max_inverted_ = s.max_inverted;
+  rotations_.clear();
+}
+
+void write_dynamics_state(h5::File& f, const std::string& g, const DynamicsState& s) {
+  f.create_group(g);
+  f.write_attribute(g, "t_ms", s.t_ms);
+  f.write_attribute(g, "steps", static_cast<std::int64_t>(s.steps));
+  f.write_attribute(g, "start_steps", s.start_steps);
+  f.write_attribute(g, "factorisations", s.factorisations);
+  f.write_attribute(g, "inverted_steps", static_cast<std::int64_t>(s.inverted_steps));
+  f.write_attribute(g, "max_inverted", static_cast<std::int64_t>(s.max_inverted));
+  ckpt::write(f, g + "/U", s.U);
+  ckpt::write(f, g + "/V", s.V);
+  ckpt::write(f, g + "/A", s.A);
+  ckpt::write(f, g + "/Um1", s.Um1);
+  ckpt::write(f, g + "/Um2", s.Um2);
+}
+
+DynamicsState read_dynamics_state(const h5::File& f, const std::string& g, Eigen::Index nd) {
+  PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: no mechanics state");
+  DynamicsState s;
+  s.t_ms = f.read_double_attribute(g, "t_ms");
+  s.steps = f.read_int_attribute(g, "steps");
+  s.start_steps = static_cast<int>(f.read_int_attribute(g, "start_steps"));
+  s.factorisations = static_cast<int>(f.read_int_attribute(g, "factorisations"));
+  s.inverted_steps = f.read_int_attribute(g, "inverted_steps");
+  s.max_inverted = f.read_int_attribute(g, "max_inverted");
+  PROHEART_REQUIRE(std::isfinite(s.t_ms) && s.steps >= 0 && s.start_steps >= 0 && s.start_steps <= 2, f.name(), g,
+                   "bad mechanics state");
+  s.U = ckpt::read_eigen(f, g + "/U", nd);
+  s.V = ckpt::read_eigen(f, g + "/V", nd);
+  s.A = ckpt::read_eigen(f, g + "/A", nd);
+  s.Um1 = ckpt::read_eigen(f, g + "/Um1", nd);
+  s.Um2 = ckpt::read_eigen(f, g + "/Um2", nd);
+  return s;
 }
 
 Points DynamicsStepper::positions() const {

@@ -44,6 +44,27 @@
 
 namespace proheart {
 
+/// The integrator's state at the end of a step (a checkpoint, core/checkpoint.h): the time and
+/// the history the next step needs (Houbolt: U_n, U_{n-1}, U_{n-2}; Newmark: U, V, A), the
+/// Newmark start steps left, and the counters of the summary. The per-tet rotations are
+/// recomputed from U at the start of each step, and the factors from the parameters.
+struct DynamicsState {
+  double t_ms = 0;
+  long steps = 0;
+  Eigen::VectorXd U, V, A, Um1, Um2;  ///< 3N each
+  int start_steps = 0;                ///< Newmark steps left before Houbolt takes over
+  int factorisations = 0;
+  long inverted_steps = 0, max_inverted = 0;
+};
+
+namespace h5 {
+class File;
+}
+/// Writes `s` into `group` of a checkpoint file / reads it back (InputError naming the file and
+/// dataset for a missing or mis-sized entry; `dofs` = 3N).
+void write_dynamics_state(h5::File& f, const std::string& group, const DynamicsState& s);
+DynamicsState read_dynamics_state(const h5::File& f, const std::string& group, Eigen::Index dofs);
+
 enum class TimeScheme { houbolt, newmark };
 /// "houbolt" / "newmark"; parse_time_scheme is its inverse (InputError naming `source`, "integrator").
 std::string time_scheme_name(TimeScheme s);
@@ -114,6 +135,11 @@ class DynamicsStepper {
   /// one per coupling. Throws NumericalError on blow-up or an inverted tet.
   std::vector<double> step(const Eigen::VectorXd& F, const std::vector<double>* sigma_kPa,
                            const std::vector<CavityCoupling>& couplings);
+
+  /// The state to checkpoint, and its restore (same mesh and parameters: the factors are not in
+  /// the state; a restore in Houbolt's Newmark start factors Newmark's matrix if needed).
+  DynamicsState state() const;
+  void restore(const DynamicsState& s);
 
   double time_ms() const { return t_; }
   long steps() const { return steps_; }

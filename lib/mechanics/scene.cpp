@@ -1,9 +1,12 @@
 #include "mechanics/scene.h"
 
+#include "core/hdf5.h"
+
 #include <algorithm>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/log.h"
 #include "core/scene_json.h"
 #include "ep/sites.h"
 
@@ -223,7 +226,8 @@ namespace proheart {
 MechanicsRun run_mechanics_scene(const MechanicsScene& scene, const HeartGeometry& heart, const Points& fibres,
                                  const std::vector<int>& labels, const std::vector<int>& aha,
                                  const DepolarisationIntervals& intervals, double duration_ms,
-                                 double save_interval_ms, const std::function<void(const BeatFrame&)>& frame) {
+                                 double save_interval_ms, const std::function<void(const BeatFrame&)>& frame,
+                                 const Checkpointing<MechanicsState>& ck) {
   PROHEART_REQUIRE(scene.model != MechanicsModel::none, "scene", "mechanics", "no mechanics to run");
   const TetMesh& mesh = *heart.mesh;
   PROHEART_REQUIRE(fibres.rows() == mesh.tet_count(), heart.source, "fibres",
@@ -254,7 +258,13 @@ MechanicsRun run_mechanics_scene(const MechanicsScene& scene, const HeartGeometr
                         (scene.cycle_params.mode == CycleParams::Mode::valves ? "valves (pressure and flow)" : "schedule") +
                         (scene.cycle_params.lv.windkessel ? ", Windkessel ejection" : ", constant arterial pressure"));
   nlohmann::json calib;
-  if (scene.target_ef_percent) {
+  const MechanicsState* resume = ck.resume;
+  if (scene.target_ef_percent && resume && resume->calibrated) {
+    cp.sigma0_kPa = resume->sigma0_kPa;
+    calib = resume->calibration;
+    run.built.insert(run.built.end(), resume->calibration_built.begin(), resume->calibration_built.end());
+    PROHEART_INFO("mechanics: sigma0 " << cp.sigma0_kPa << " kPa from the checkpoint's calibration");
+  } else if (scene.target_ef_percent) {
     double ef = 0;
     int runs = 0;
     cp.sigma0_kPa = calibrate_sigma0(heart, dp, cp, intervals, scene.cycle_params, bs, *scene.target_ef_percent, 0.5, &ef,
@@ -264,6 +274,21 @@ MechanicsRun run_mechanics_scene(const MechanicsScene& scene, const HeartGeometr
     run.built.push_back("sigma0 calibrated to LV EF " + std::to_string(*scene.target_ef_percent) + " %: " +
                         std::to_string(cp.sigma0_kPa) + " kPa in " + std::to_string(runs) + " runs");
   }
+  MechanicsState ms;
+  ms.calibrated = scene.target_ef_percent.has_value();
+  ms.sigma0_kPa = cp.sigma0_kPa;
+  ms.calibration = calib;
+  if (ms.calibrated) ms.calibration_built = {run.built.back()};
+  if (ck.enabled() && ms.calibrated && !(resume && resume->calibrated)) ck.save(ms);  // the calibration is not redone
+  if (ck.enabled()) {
+    bs.checkpointing.interval_ms = ck.interval_ms;
+    bs.checkpointing.save = [&](const BeatState& b) {
+      ms.beat = b;
+      ck.save(ms);
+      ms.beat.reset();
+    };
+  }
+  if (resume && resume->beat) bs.checkpointing.resume = &*resume->beat;
   run.sigma0_kPa = active ? cp.sigma0_kPa : 0.0;
   run.beat = run_beat(heart, dp, cp, intervals, scene.cycle_params, bs, frame);
   const BeatResult& b = run.beat;
@@ -294,6 +319,30 @@ MechanicsRun run_mechanics_scene(const MechanicsScene& scene, const HeartGeometr
   }
   run.summary = s;
   return run;
+}
+
+void write_mechanics_state(h5::File& f, const std::string& g, const MechanicsState& s) {
+  f.create_group(g);
+  f.write_attribute(g, "calibrated", static_cast<std::int64_t>(s.calibrated));
+  f.write_attribute(g, "sigma0_kPa", s.sigma0_kPa);
+  f.write_attribute(g, "calibration", s.calibration.dump());
+  f.write_attribute(g, "calibration_built", nlohmann::json(s.calibration_built).dump());
+  if (s.beat) write_beat_state(f, g + "/beat", *s.beat);
+}
+
+MechanicsState read_mechanics_state(const h5::File& f, const std::string& g, Eigen::Index n, Eigen::Index m) {
+  PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: not a checkpoint of a run with mechanics");
+  MechanicsState s;
+  s.calibrated = f.read_int_attribute(g, "calibrated") != 0;
+  s.sigma0_kPa = f.read_double_attribute(g, "sigma0_kPa");
+  try {
+    s.calibration = nlohmann::json::parse(f.read_string_attribute(g, "calibration"));
+    s.calibration_built = nlohmann::json::parse(f.read_string_attribute(g, "calibration_built")).get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(f.name(), g + "/@calibration", std::string("invalid: ") + e.what());
+  }
+  if (f.is_group(g + "/beat")) s.beat = read_beat_state(f, g + "/beat", n, m);
+  return s;
 }
 
 nlohmann::json beat_record_json(const BeatResult& b) {

@@ -111,15 +111,29 @@ struct MechanicsRun {
   nlohmann::json summary;                ///< mechanics part of summary.json (units in the keys)
 };
 
+/// A scene's mechanics at a checkpoint: the calibrated sigma0 (once the calibration is done, a
+/// resume does not redo it) and the beat's state (once the beat has started).
+struct MechanicsState {
+  bool calibrated = false;
+  double sigma0_kPa = 0;
+  nlohmann::json calibration;     ///< the summary's calibration entry
+  std::vector<std::string> calibration_built;
+  std::optional<BeatState> beat;
+};
+void write_mechanics_state(h5::File& f, const std::string& group, const MechanicsState& s);
+MechanicsState read_mechanics_state(const h5::File& f, const std::string& group, Eigen::Index nodes, Eigen::Index tets);
+
 /// Builds and runs the scene's mechanics on a heart: material with the model's fibres, basal
 /// springs on "base", regional contractility, the cycle; calibrates sigma0 first when the scene
 /// has target_ef_percent. `intervals` drive the contraction (ignored when passive).
-/// `frame` receives the saved frames. InputError for what the model lacks (fibres, surfaces).
+/// `frame` receives the saved frames; `checkpointing` saves the state after the calibration and
+/// during the beat, and resumes from one. InputError for what the model lacks (fibres, surfaces).
 MechanicsRun run_mechanics_scene(const MechanicsScene& scene, const HeartGeometry& heart, const Points& fibres,
                                  const std::vector<int>& labels, const std::vector<int>& aha,
                                  const DepolarisationIntervals& intervals, double duration_ms,
                                  double save_interval_ms,
-                                 const std::function<void(const BeatFrame&)>& frame = {});
+                                 const std::function<void(const BeatFrame&)>& frame = {},
+                                 const Checkpointing<MechanicsState>& checkpointing = {});
 
 /// The per-step record as JSON arrays (times_ms, lv/rv volume_mL, pressure_mmHg, arterial_mmHg,
 /// phase names): stored in the series' metadata ("cycle"), read back by heart-report.
