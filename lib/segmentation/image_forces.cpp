@@ -580,6 +580,17 @@ Eigen::VectorXd ImageForceField::load(double t_ms, const Eigen::VectorXd& U) {
   return F;
 }
 
+void ImageForceField::restore(const ImageForceState& s) {
+  const auto n = static_cast<Eigen::Index>(surf_.nodes.size());
+  PROHEART_REQUIRE(s.evaluations >= 0 && (s.evaluations == 0 || (s.pull.rows() == n && s.confidence.size() == surf_.nodes.size())),
+                   source_, "checkpoint", "the image-force state does not fit this model");
+  evaluations_ = s.evaluations;
+  last_confidence_ = s.last_confidence;
+  last_search_ms_ = s.last_search_ms;
+  pull_ = s.pull;
+  confidence_ = s.confidence;
+}
+
 nlohmann::json ImageForceField::describe() const {
   nlohmann::json j = image_force_params_to_json(p_);
   j["frames"] = frames_.size();

@@ -203,6 +203,15 @@ struct FrameTargets {
 };
 
 /// The time-continuous image force field of a sequence on a model.
+/// What an ImageForceField carries from one load() to the next (a checkpoint): the search
+/// count (the shrinking range), the time of the last search and the targets it found.
+struct ImageForceState {
+  long evaluations = 0;
+  double last_confidence = 0, last_search_ms = 0;
+  Points pull;                     ///< per surface node (mm)
+  std::vector<double> confidence;  ///< per surface node
+};
+
 class ImageForceField {
  public:
   /// Prepares every frame (smoothing, gradient) and estimates the region intensities on frame
@@ -233,6 +242,9 @@ class ImageForceField {
   const std::vector<double>& times_ms() const { return times_; }
   std::size_t frame_count() const { return frames_.size(); }
   long evaluations() const { return evaluations_; }
+  /// The state to checkpoint, and its restore (the same mesh, frames and parameters).
+  ImageForceState state() const { return {evaluations_, last_confidence_, last_search_ms_, pull_, confidence_}; }
+  void restore(const ImageForceState& s);
   /// Summary for a report: regions, node counts, intensities, polarity, thresholds.
   nlohmann::json describe() const;
 

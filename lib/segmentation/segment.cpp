@@ -9,6 +9,7 @@
 
 #include "analysis/cavity_volume.h"
 #include "core/error.h"
+#include "core/hdf5.h"
 #include "core/log.h"
 #include "ep/scene.h"
 #include "mechanics/scene.h"
@@ -176,7 +177,8 @@ double step_for(const std::vector<double>& times, double dt_max) {
 
 SegmentationResult segment_sequence(const SegmentationModelInput& m, const std::vector<Image3<float>>& frames,
                                     const std::vector<double>& times, const SegmentationParams& p,
-                                    const std::string& seq_source, const std::function<void(const SegmentedFrame&)>& frame_cb) {
+                                    const std::string& seq_source, const std::function<void(const SegmentedFrame&)>& frame_cb,
+                                    const Checkpointing<SegmentationState>& ck) {
   PROHEART_ASSERT(m.mesh, "segment_sequence without a mesh");
   const TetMesh& mesh = *m.mesh;
   Stopwatch total;
@@ -248,10 +250,26 @@ SegmentationResult segment_sequence(const SegmentationModelInput& m, const std::
     R.frames.push_back(std::move(f));
   };
 
-  stepper.start(times[0], {}, {}, load_at(times[0], Eigen::VectorXd::Zero(nd)));
-  record(times[0]);
+  std::size_t first_frame = 1;
+  if (const SegmentationState* S = ck.resume) {
+    PROHEART_REQUIRE(S->frame >= 1 && S->frame < frames.size() && S->frames.size() == S->frame + 1 &&
+                         (am.contraction ? S->sigma_kPa.size() == static_cast<std::size_t>(mesh.tet_count())
+                                         : S->sigma_kPa.empty()),
+                     seq_source, "checkpoint", "the segmentation's state does not fit this model, sequence and model kind");
+    stepper.restore(S->stepper);
+    if (am.contraction) am.contraction->set_sigma(S->sigma_kPa);
+    if (field) field->restore(S->forces);
+    R.frames = S->frames;
+    R.steps = S->steps;
+    first_frame = S->frame + 1;
+    PROHEART_INFO("segmentation: resumed after frame " << S->frame << " (t = " << stepper.time_ms() << " ms)");
+  } else {
+    stepper.start(times[0], {}, {}, load_at(times[0], Eigen::VectorXd::Zero(nd)));
+    record(times[0]);
+  }
+  double last_checkpoint_ms = stepper.time_ms();
   Progress progress("segment-sequence (" + segmentation_model_name(p.model) + ")", frames.size() - 1);
-  for (std::size_t f = 1; f < frames.size(); ++f) {
+  for (std::size_t f = first_frame; f < frames.size(); ++f) {
     const long nsteps = std::lround((times[f] - times[f - 1]) / dp.dt_ms);
     for (long k = 0; k < nsteps; ++k) {
       const double t0 = stepper.time_ms();
@@ -262,6 +280,17 @@ SegmentationResult segment_sequence(const SegmentationModelInput& m, const std::
     }
     record(stepper.time_ms());
     if (p.progress) progress.update(f);
+    if (ck.enabled() && f + 1 < frames.size() && stepper.time_ms() >= last_checkpoint_ms + ck.interval_ms - 1e-9) {
+      SegmentationState S;
+      S.frame = f;
+      S.steps = R.steps;
+      S.stepper = stepper.state();
+      if (am.contraction) S.sigma_kPa = am.contraction->sigma_kPa();
+      if (field) S.forces = field->state();
+      S.frames = R.frames;
+      ck.save(S);
+      last_checkpoint_ms = stepper.time_ms();
+    }
   }
   if (p.progress) progress.finish();
   if (field && R.frames.back().force_confidence < 0.05)
@@ -294,6 +323,60 @@ SegmentationResult segment_sequence(const SegmentationModelInput& m, const std::
   s["wall_ms"] = R.wall_ms;
   s["wall_ms_per_frame"] = R.wall_ms / static_cast<double>(frames.size() - 1);
   return R;
+}
+
+void write_segmentation_state(h5::File& f, const std::string& g, const SegmentationState& s) {
+  f.create_group(g);
+  f.write_attribute(g, "frame", static_cast<std::int64_t>(s.frame));
+  f.write_attribute(g, "steps", static_cast<std::int64_t>(s.steps));
+  write_dynamics_state(f, g + "/stepper", s.stepper);
+  ckpt::write(f, g + "/sigma_kPa", s.sigma_kPa);
+  const std::string fg = g + "/forces";
+  f.create_group(fg);
+  f.write_attribute(fg, "evaluations", static_cast<std::int64_t>(s.forces.evaluations));
+  f.write_attribute(fg, "last_confidence", s.forces.last_confidence);
+  f.write_attribute(fg, "last_search_ms", s.forces.last_search_ms);
+  f.write_attribute(fg, "nodes", static_cast<std::int64_t>(s.forces.pull.rows()));
+  if (s.forces.pull.rows() > 0) f.write_matrix(fg + "/pull", s.forces.pull);
+  ckpt::write(f, fg + "/confidence", s.forces.confidence);
+  for (std::size_t k = 0; k < s.frames.size(); ++k) {
+    const SegmentedFrame& fr = s.frames[k];
+    const std::string kg = g + "/frames/" + std::to_string(k);
+    f.create_group(kg);
+    f.write_matrix(kg + "/displacement", fr.displacement);
+    ckpt::write(f, kg + "/values", std::vector<double>{fr.time_ms, fr.lv_volume_ml, fr.rv_volume_ml, fr.mean_sigma_kPa,
+                                                       fr.force_confidence, fr.wall_ms});
+  }
+}
+
+SegmentationState read_segmentation_state(const h5::File& f, const std::string& g, Eigen::Index n, Eigen::Index m) {
+  PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: not a checkpoint of a segmentation");
+  SegmentationState s;
+  const std::int64_t frame = f.read_int_attribute(g, "frame");
+  PROHEART_REQUIRE(frame >= 1 && frame < (1 << 24), f.name(), g + "/@frame", "bad frame " << frame);
+  s.frame = static_cast<std::size_t>(frame);
+  s.steps = f.read_int_attribute(g, "steps");
+  s.stepper = read_dynamics_state(f, g + "/stepper", 3 * n);
+  s.sigma_kPa = ckpt::read_doubles(f, g + "/sigma_kPa");
+  PROHEART_REQUIRE(s.sigma_kPa.empty() || s.sigma_kPa.size() == static_cast<std::size_t>(m), f.name(), g + "/sigma_kPa",
+                   "expected " << m << " values (one per tet)");
+  const std::string fg = g + "/forces";
+  s.forces.evaluations = f.read_int_attribute(fg, "evaluations");
+  s.forces.last_confidence = f.read_double_attribute(fg, "last_confidence");
+  s.forces.last_search_ms = f.read_double_attribute(fg, "last_search_ms");
+  const std::int64_t nodes = f.read_int_attribute(fg, "nodes");
+  if (nodes > 0) s.forces.pull = f.read_matrix<double, 3>(fg + "/pull", static_cast<Eigen::Index>(nodes));
+  s.forces.confidence = ckpt::read_doubles(f, fg + "/confidence", nodes);
+  for (std::size_t k = 0; k <= s.frame; ++k) {
+    const std::string kg = g + "/frames/" + std::to_string(k);
+    SegmentedFrame fr;
+    fr.displacement = f.read_matrix<double, 3>(kg + "/displacement", n);
+    const std::vector<double> v = ckpt::read_doubles(f, kg + "/values", 6);
+    fr.time_ms = v[0], fr.lv_volume_ml = v[1], fr.rv_volume_ml = v[2], fr.mean_sigma_kPa = v[3];
+    fr.force_confidence = v[4], fr.wall_ms = v[5];
+    s.frames.push_back(std::move(fr));
+  }
+  return s;
 }
 
 }  // namespace proheart

@@ -30,6 +30,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/checkpoint.h"
 #include "image/image3.h"
 #include "mechanics/contraction.h"
 #include "mechanics/dynamics.h"
@@ -97,18 +98,35 @@ struct SegmentationResult {
   nlohmann::json summary;           ///< model, parameters, intensities, timing (units in the keys)
 };
 
+/// A segmentation at the end of a frame (a checkpoint): the integrator's history, sigma_c, the
+/// image forces' state, the frames made so far and the step count.
+struct SegmentationState {
+  std::size_t frame = 0;          ///< frames done (the next is frame + 1 ... as in times_ms)
+  long steps = 0;
+  DynamicsState stepper;
+  std::vector<double> sigma_kPa;  ///< #M, empty without contraction
+  ImageForceState forces;         ///< unused for model-only
+  std::vector<SegmentedFrame> frames;
+};
+void write_segmentation_state(h5::File& f, const std::string& group, const SegmentationState& s);
+SegmentationState read_segmentation_state(const h5::File& f, const std::string& group, Eigen::Index nodes,
+                                          Eigen::Index tets);
+
 /// The frame that differs most from frame 0 (mean |I_f - I_0| over the voxels of the box
 /// `lo`..`hi`, world mm), its time in ms; times_ms[0] for a single frame.
 double estimate_es_time(const std::vector<Image3<float>>& frames, const std::vector<double>& times_ms, const Vec3& lo,
                         const Vec3& hi);
 
 /// Segments the sequence (frames and times as in Sequence4). `frame` (if set) receives each
-/// frame as it is made. InputError for a bad model (no lv_endo, no fibres where needed), a
+/// frame as it is made; `checkpointing` saves the state at the end of a frame every interval of
+/// sequence time and resumes from one (a resumed run calls `frame` for the new frames only).
+/// InputError for a bad model (no lv_endo, no fibres where needed), a
 /// sequence of one frame, frames of different grids, NaN voxels, a model outside the image;
 /// NumericalError if the integration blows up.
 SegmentationResult segment_sequence(const SegmentationModelInput& model, const std::vector<Image3<float>>& frames,
                                     const std::vector<double>& times_ms, const SegmentationParams& params,
                                     const std::string& sequence_source = "sequence",
-                                    const std::function<void(const SegmentedFrame&)>& frame = {});
+                                    const std::function<void(const SegmentedFrame&)>& frame = {},
+                                    const Checkpointing<SegmentationState>& checkpointing = {});
 
 }  // namespace proheart
