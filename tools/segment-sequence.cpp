@@ -43,6 +43,7 @@
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
+#include "io/run_checkpoint.h"
 #include "io/time_series.h"
 #include "segmentation/segment.h"
 #include "surface/surface_io.h"
@@ -110,6 +111,11 @@ int main(int argc, char** argv) {
   app.add_option("--period-ms", period_ms,
                  "Cycle period (ms) for --ed-frame (default: the last frame time + the median frame interval)");
 
+  CheckpointOptions ckpt;
+  app.add_option("--checkpoint-interval-ms", ckpt.interval_ms,
+                 "Save the segmentation's state to OUT/checkpoint.h5 every this much sequence time (ms; 0: never)");
+  app.add_flag("--resume", ckpt.resume, "Go on from OUT/checkpoint.h5 (the same model, sequence and parameters)");
+
   return tool_main(app, argc, argv, [&] {
     // 1-2. Inputs, parameters and outputs checked before any work.
     SegmentationParams p;
@@ -153,7 +159,10 @@ int main(int argc, char** argv) {
     in.fibres = model.fibres;
     in.labels = model.labels;
     in.source = model_path;
-    const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path);
+    SegmentationCheckpoint checkpoint(
+        dir, segmentation_inputs(model_path, seq.frames, seq.times_ms, segmentation_model_name(p.model), params_json),
+        ckpt, model.mesh);
+    const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path, {}, checkpoint.segmentation());
 
     // 4. Outputs.
     create_output_folder(dir);
@@ -217,6 +226,7 @@ int main(int argc, char** argv) {
       std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
       af.commit();
     }
+    checkpoint.finish();
     double vmax = 0, vmin = 1e300;
     for (const auto& f : R.frames) {
       vmax = std::max(vmax, f.lv_volume_ml);

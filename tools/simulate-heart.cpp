@@ -63,6 +63,7 @@
 #include "ep/scene.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
+#include "io/run_checkpoint.h"
 #include "io/time_series.h"
 #include "mechanics/scene.h"
 #include "tool_main.h"
@@ -78,6 +79,10 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "Output folder (created)")->required();
+  CheckpointOptions ckpt;
+  app.add_option("--checkpoint-interval-ms", ckpt.interval_ms,
+                 "Save the run's state to OUT/checkpoint.h5 every this much simulated time (ms; 0: never)");
+  app.add_flag("--resume", ckpt.resume, "Go on from OUT/checkpoint.h5 (the same model and scene)");
   return tool_main(app, argc, argv, [&] {
     // 1. Scene: read and validated whole before anything is written.
     const nlohmann::json scene_json = load_scene_json(scene_path);
@@ -103,6 +108,7 @@ int main(int argc, char** argv) {
       std::cout << "simulate-heart: ep_model none: nothing built, nothing written\n";
       return 0;
     }
+    SimulationCheckpoint checkpoint(out_dir, simulation_inputs(model_path, scene_json), ckpt, mesh);
 
     // 3. What the scene builds on this model: parameters, stimuli, pathologies, calibration.
     const EpSetup setup = build_ep_setup(scene, mesh, model.surfaces, model.labels, model.fibres, model_path);
@@ -144,6 +150,7 @@ int main(int argc, char** argv) {
       PROHEART_INFO("built: aliev-panfilov monodomain: " << solver.describe());
       EpRunSettings rs = setup.run;
       rs.progress = true;
+      rs.checkpointing = checkpoint.ep();
       const EpResult R = solver.run(rs);
       for (Eigen::Index i = 0; i < act.size(); ++i) {
         act[i] = R.activation_ms[i];
@@ -208,10 +215,13 @@ int main(int argc, char** argv) {
           st.point_fields["u"] = u;
           st.point_fields["V_mV"] = u_to_mV(u, units);
         }
-        writer->append(st);
+        if (SeriesParts* parts = checkpoint.series()) parts->append(st);  // kept across a kill
+        else writer->append(st);
       };
       const MechanicsRun mr = run_mechanics_scene(mech, heart, model.fibres, model.labels, model.aha, iv,
-                                                  scene.duration_ms, scene.save_interval_ms, frame);
+                                                  scene.duration_ms, scene.save_interval_ms, frame,
+                                                  checkpoint.mechanics());
+      if (SeriesParts* parts = checkpoint.series()) parts->copy_into(*writer);
       summary["mechanics"] = mr.summary;
       for (const auto& b : mr.built) summary["built"].push_back(b);
       cycle_json = beat_record_json(mr.beat);
@@ -250,6 +260,7 @@ int main(int argc, char** argv) {
       std::ofstream(af.temp_path()) << summary.dump(2) << '\n';
       af.commit();
     }
+    checkpoint.finish();
     std::cout << "simulate-heart: " << ep_model_name(scene.ep_model);
     if (scene.ep_model == EpModelKind::eikonal)
       std::cout << ", CV " << setup.cv_mm_per_ms << " / " << setup.cv_across_mm_per_ms << " mm/ms along / across: ";
