@@ -258,6 +258,7 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
   auto make_state = [&](long steps_done, bool finished, double wall_ms) {
     EpState S;
     S.step = steps_done;
+    S.time_ms = static_cast<double>(steps_done) * p_.dt_ms;
     S.finished = finished;
     S.u = u;
     S.z = z;
@@ -422,6 +423,7 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
 void write_ep_state(h5::File& f, const std::string& g, const EpState& s) {
   f.create_group(g);
   f.write_attribute(g, "step", static_cast<std::int64_t>(s.step));
+  f.write_attribute(g, "time_ms", s.time_ms);
   f.write_attribute(g, "finished", static_cast<std::int64_t>(s.finished));
   f.write_attribute(g, "next_save_ms", s.next_save_ms);
   f.write_attribute(g, "max_abs_u", s.max_abs_u);
@@ -447,6 +449,7 @@ EpState read_ep_state(const h5::File& f, const std::string& g, Eigen::Index n) {
   EpState s;
   PROHEART_REQUIRE(f.is_group(g), f.name(), g, "missing group: not a checkpoint of an Aliev-Panfilov run");
   s.step = f.read_int_attribute(g, "step");
+  s.time_ms = f.read_double_attribute(g, "time_ms");
   s.finished = f.read_int_attribute(g, "finished") != 0;
   s.next_save_ms = f.read_double_attribute(g, "next_save_ms");
   s.max_abs_u = f.read_double_attribute(g, "max_abs_u");

@@ -86,6 +86,7 @@ struct MonodomainParams {
 /// CG solves are warm-started from u, so u and z are the whole state of every scheme.
 struct EpState {
   long step = 0;                 ///< steps done (the next step starts at step * dt_ms)
+  double time_ms = 0;            ///< step * dt_ms (for messages)
   bool finished = false;         ///< the run is complete (the result is all here)
   Eigen::VectorXd u, z;          ///< #N (model units)
   std::vector<double> activation_ms, repolarisation_ms;  ///< #N, -1 not yet

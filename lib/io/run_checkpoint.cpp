@@ -177,13 +177,13 @@ Checkpointing<EpState> SimulationCheckpoint::ep() {
     // A finished EP state is kept: the mechanics' checkpoints carry it.
     if (s.finished) {
       ep_done_ = s;
-      write(nullptr, 0.0);
+      write(nullptr, s.time_ms);
       return;
     }
     file_.write([&](h5::File& f) {
       f.write_attribute("/", "series_steps", std::int64_t{0});
       write_ep_state(f, "/ep", s);
-    }, {{"interval_ms", interval_ms_}, {"ep_step", s.step}});
+    }, {{"time_ms", s.time_ms}, {"interval_ms", interval_ms_}, {"ep_step", s.step}});
   };
   return c;
 }
