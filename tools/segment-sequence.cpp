@@ -13,6 +13,8 @@
 //      OUT/summary.json (model, parameters, intensities, ES time, time per frame),
 //      OUT/surfaces/frame_NNN_<surface>.vtp (the model's tagged surfaces at each frame)
 // Everything is computed before the first file is written; each file is written atomically.
+// Long runs: --checkpoint-interval-ms T saves the state to OUT/checkpoint.h5 at the end of a
+// frame every T ms of sequence time, and --resume goes on from it after a kill (io/run_checkpoint.h).
 //
 // Sample runs:
 //   make-phantom --out /tmp/cine --modality mri --spacing 1.5 1.5 8 --frames 20 --snr 25 --seed 3

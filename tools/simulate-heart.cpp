@@ -45,6 +45,8 @@
 // with mechanics beat.h5 + beat.xdmf (the same static fields; steps with displacement, cell field
 // sigma_c_kPa, and u, V_mV for Aliev-Panfilov) and cycle.csv (per step: phase, volumes,
 // pressures); summary.json (with activation_count {max, min, nodes_activated_more_than_once}).
+// Long runs: --checkpoint-interval-ms T saves the run's state to OUT/checkpoint.h5 every T ms of
+// simulated time, and --resume goes on from it after a kill (io/run_checkpoint.h).
 
 #include <CLI/CLI.hpp>
 
