@@ -129,6 +129,15 @@ class Tool {
         ->check(CLI::IsMember({"auto", "rigid+scale", "affine", "none"}));
   }
 
+  /// --checkpoint-interval-ms T and --resume of the long runs (simulate-heart, segment-sequence):
+  /// the state saved to OUT/checkpoint.h5 every T ms of `time` time, and a run resumed from it.
+  void checkpointing(double& interval_ms, bool& resume, const std::string& time, const std::string& same) {
+    option("--checkpoint-interval-ms", interval_ms,
+           "Save the run's state to OUT/checkpoint.h5 every this much " + time + " time (ms; 0: never)")
+        ->check(CLI::Range(0.0, 1e9));
+    flag("--resume", resume, "Go on from OUT/checkpoint.h5 after a kill (" + same + ")");
+  }
+
   /// The effective options: every declared option's value after parsing (defaults included),
   /// the positional inputs and the output left out.
   nlohmann::json options() const { return recorded(Kind::option); }

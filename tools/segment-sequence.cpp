@@ -13,6 +13,8 @@
 //      OUT/summary.json (model, parameters, intensities, ES time, time per frame),
 //      OUT/surfaces/frame_NNN_<surface>.vtp (the model's tagged surfaces at each frame)
 // Everything is computed before the first file is written; each file is written atomically.
+// Long runs: --checkpoint-interval-ms T saves the state to OUT/checkpoint.h5 at the end of a
+// frame every T ms of sequence time, and --resume goes on from it after a kill (io/run_checkpoint.h).
 //
 // Sample runs:
 //   make-phantom -o cine --modality mri --spacing 3 3 8 --frames 6 --snr 25 --seed 3 --no-surfaces
@@ -39,6 +41,7 @@
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
+#include "io/run_checkpoint.h"
 #include "io/time_series.h"
 #include "segmentation/segment.h"
 #include "surface/surface_io.h"
@@ -107,6 +110,9 @@ int main(int argc, char** argv) {
               "Cycle period (ms) for --ed-frame (0: the last frame time + the median frame interval)")
       ->check(CLI::Range(0.0, 1e6));
 
+  CheckpointOptions ckpt;
+  tool.checkpointing(ckpt.interval_ms, ckpt.resume, "sequence", "the same model, sequence and parameters");
+
   return tool.run(argc, argv, [&] {
     // 1-2. Inputs, parameters and outputs checked before any work.
     SegmentationParams p;
@@ -150,7 +156,10 @@ int main(int argc, char** argv) {
     in.fibres = model.fibres;
     in.labels = model.labels;
     in.source = model_path;
-    const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path);
+    SegmentationCheckpoint checkpoint(
+        dir, segmentation_inputs(model_path, seq.frames, seq.times_ms, segmentation_model_name(p.model), params_json),
+        ckpt, model.mesh);
+    const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path, {}, checkpoint.segmentation());
 
     // 4. Outputs.
     create_output_folder(dir);
@@ -212,6 +221,7 @@ int main(int argc, char** argv) {
         }
     }
     write_json_file(summary, summary_json);
+    checkpoint.finish();
     double vmax = 0, vmin = 1e300;
     for (const auto& f : R.frames) {
       vmax = std::max(vmax, f.lv_volume_ml);

@@ -47,6 +47,8 @@
 // with mechanics beat.h5 + beat.xdmf (the same static fields; steps with displacement, cell field
 // sigma_c_kPa, and u, V_mV for Aliev-Panfilov) and cycle.csv (per step: phase, volumes,
 // pressures); summary.json (with activation_count {max, min, nodes_activated_more_than_once}).
+// Long runs: --checkpoint-interval-ms T saves the run's state to OUT/checkpoint.h5 every T ms of
+// simulated time, and --resume goes on from it after a kill (io/run_checkpoint.h).
 
 #include <cmath>
 #include <fstream>
@@ -63,6 +65,7 @@
 #include "ep/scene.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
+#include "io/run_checkpoint.h"
 #include "io/time_series.h"
 #include "mechanics/scene.h"
 #include "cli.h"
@@ -79,6 +82,8 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   tool.output(out_dir, "Output folder (created)");
+  CheckpointOptions ckpt;
+  tool.checkpointing(ckpt.interval_ms, ckpt.resume, "simulated", "the same model and scene");
   return tool.run(argc, argv, [&] {
     // 1. Scene: read and validated whole before anything is written.
     const nlohmann::json scene_json = load_scene_json(scene_path);
@@ -104,6 +109,7 @@ int main(int argc, char** argv) {
       std::cout << "simulate-heart: ep_model none: nothing built, nothing written\n";
       return 0;
     }
+    SimulationCheckpoint checkpoint(out_dir, simulation_inputs(model_path, scene_json), ckpt, mesh);
 
     // 3. What the scene builds on this model: parameters, stimuli, pathologies, calibration.
     const EpSetup setup = build_ep_setup(scene, mesh, model.surfaces, model.labels, model.fibres, model_path);
@@ -146,6 +152,7 @@ int main(int argc, char** argv) {
       PROHEART_INFO("built: aliev-panfilov monodomain: " << solver.describe());
       EpRunSettings rs = setup.run;
       rs.progress = true;
+      rs.checkpointing = checkpoint.ep();
       const EpResult R = solver.run(rs);
       for (Eigen::Index i = 0; i < act.size(); ++i) {
         act[i] = R.activation_ms[i];
@@ -210,10 +217,13 @@ int main(int argc, char** argv) {
           st.point_fields["u"] = u;
           st.point_fields["V_mV"] = u_to_mV(u, units);
         }
-        writer->append(st);
+        if (SeriesParts* parts = checkpoint.series()) parts->append(st);  // kept across a kill
+        else writer->append(st);
       };
       const MechanicsRun mr = run_mechanics_scene(mech, heart, model.fibres, model.labels, model.aha, iv,
-                                                  scene.duration_ms, scene.save_interval_ms, frame);
+                                                  scene.duration_ms, scene.save_interval_ms, frame,
+                                                  checkpoint.mechanics());
+      if (SeriesParts* parts = checkpoint.series()) parts->copy_into(*writer);
       summary["mechanics"] = mr.summary;
       for (const auto& b : mr.built) summary["built"].push_back(b);
       cycle_json = beat_record_json(mr.beat);
@@ -248,6 +258,7 @@ int main(int argc, char** argv) {
     writer->close();
     if (mechanics) write_csv(cycle_table, out_csv);
     write_json_file(summary, out_json);
+    checkpoint.finish();
     std::cout << "simulate-heart: " << ep_model_name(scene.ep_model);
     if (scene.ep_model == EpModelKind::eikonal)
       std::cout << ", CV " << setup.cv_mm_per_ms << " / " << setup.cv_across_mm_per_ms << " mm/ms along / across: ";
