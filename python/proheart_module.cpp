@@ -50,12 +50,14 @@
 #include "ep/monodomain.h"
 #include "ep/scene.h"
 #include "image/components.h"
+#include "image/cine.h"
 #include "image/image_io.h"
 #include "image/morphology.h"
 #include "image/threshold.h"
 #include "io/heart_model_io.h"
 #include "io/time_series.h"
 #include "mechanics/scene.h"
+#include "segmentation/segment.h"
 #include "surface/decimate.h"
 #include "surface/marching_cubes.h"
 #include "surface/smoothing.h"
@@ -576,6 +578,62 @@ py::dict analyse_motion_py(const py::object& model_obj, const py::handle& times,
 
 // ---------------------------------------------------------------- meshing
 
+/// segment-sequence in Python: the model (path or dict) moved through a 4D sequence (a path:
+/// 4D NIfTI, .h5 or DICOM cine folder) by image forces and the chosen internal energy.
+py::dict segment_sequence_py(const py::object& model_obj, const fs::path& sequence, const std::string& kind,
+                             const py::object& params_obj, int ed_frame, double period_ms) {
+  std::string model_source;
+  const HeartModel model = model_from(model_obj, model_source);
+  SegmentationParams p;
+  p.model = parse_segmentation_model(kind, "model_kind");
+  json params = json::object();
+  if (!params_obj.is_none()) {
+    params = py_to_json(params_obj, "params", "");
+    segmentation_params_from_json(params, p, "params");
+  }
+  Sequence4 seq = read_sequence(sequence);
+  std::vector<int> source_frames(seq.size());
+  for (std::size_t k = 0; k < seq.size(); ++k) source_frames[k] = static_cast<int>(k);
+  if (ed_frame != 0 || period_ms != 0) {
+    PROHEART_REQUIRE(ed_frame >= 0 && ed_frame < static_cast<int>(seq.size()), sequence.string(), "ed_frame",
+                     "frame " << ed_frame << " is outside the sequence's " << seq.size() << " frames (0-based)");
+    PROHEART_REQUIRE(period_ms == 0 || (std::isfinite(period_ms) && period_ms > 0), "", "period_ms",
+                     "must be > 0 ms, got " << period_ms);
+    seq = start_cycle_at(seq, ed_frame, period_ms == 0 ? cine_period_ms(seq.times_ms) : period_ms, &source_frames,
+                         sequence.string());
+  }
+  SegmentationModelInput in;
+  in.mesh = &model.mesh;
+  in.surfaces = model.surfaces;
+  in.fibres = model.fibres;
+  in.labels = model.labels;
+  in.source = model_source;
+  SegmentationResult r;
+  {
+    py::gil_scoped_release release;
+    r = segment_sequence(in, seq.frames, seq.times_ms, p, sequence.string());
+  }
+  const auto F = static_cast<py::ssize_t>(r.frames.size()), N = static_cast<py::ssize_t>(model.mesh.point_count());
+  py::array_t<double> disp({F, N, static_cast<py::ssize_t>(3)});
+  std::vector<double> times, lv, rv;
+  for (py::ssize_t f = 0; f < F; ++f) {
+    const SegmentedFrame& fr = r.frames[static_cast<std::size_t>(f)];
+    times.push_back(fr.time_ms);
+    lv.push_back(fr.lv_volume_ml);
+    rv.push_back(fr.rv_volume_ml);
+    for (py::ssize_t i = 0; i < N; ++i)
+      for (int c = 0; c < 3; ++c) disp.mutable_at(f, i, c) = fr.displacement(i, c);
+  }
+  py::dict out;
+  out["times_ms"] = to_numpy(times);
+  out["displacement"] = disp;
+  out["lv_volume_ml"] = to_numpy(lv);
+  out["rv_volume_ml"] = to_numpy(rv);
+  out["source_frames"] = to_numpy(source_frames);
+  out["summary"] = json_to_py(r.summary);
+  return out;
+}
+
 py::tuple surface_to_py(const TriMesh& s) { return py::make_tuple(to_numpy(s.V), to_numpy(s.F)); }
 TriMesh surface_from_py(const py::handle& vertices, const py::handle& faces) {
   TriMesh s;
@@ -1002,6 +1060,15 @@ PYBIND11_MODULE(proheart, m) {
         "lv/rv_volume_mL, pressure_mmHg, arterial_mmHg, phases, lv_ef_percent, rv_ef_percent), times_ms,\n"
         "displacement (F, N, 3) mm and sigma_c_kPa (F, M) of the saved frames. scene_source names the\n"
         "scene in errors (InputError.file); frames=False keeps only maps and records.");
+  m.def("segment_sequence", &segment_sequence_py, py::arg("model"), py::arg("sequence"), py::kw_only(),
+        py::arg("model_kind") = "proactive", py::arg("params") = py::none(), py::arg("ed_frame") = 0,
+        py::arg("period_ms") = 0.0,
+        "Segments a 4D sequence (a 4D NIfTI, .h5 or DICOM cine folder) with a heart model placed at its ED\n"
+        "frame, as segment-sequence does (lib/segmentation/segment.h): model_kind passive | proactive |\n"
+        "model-only, params the --params JSON as a dict, ed_frame/period_ms turn the cycle to start at\n"
+        "its ED. Returns a dict: times_ms (F,), displacement (F, N, 3) mm from the model's points,\n"
+        "lv_volume_ml, rv_volume_ml (F,), source_frames (F,), summary (summary.json's segmentation part).\n"
+        "The displacements are analyse_motion's input.");
   m.def("analyse_motion", &analyse_motion_py, py::arg("model"), py::arg("times_ms"), py::arg("displacements"),
         py::kw_only(), py::arg("level_bounds") = std::pair<double, double>{1.0 / 3.0, 2.0 / 3.0},
         py::arg("twist_surface") = "epi", py::arg("radial_surface") = "lv_endo",
