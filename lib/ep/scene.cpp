@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/log.h"
+#include "ep/monodomain.h"
 #include "ep/sites.h"
 #include "tetmesh/quality.h"
 
@@ -245,6 +248,60 @@ EpStimuli resolve_ep_stimuli(const EpScene& scene, const TetMesh& mesh,
   return out;
 }
 
+namespace {
+
+// The calibration at the scene's step, and the heart's own explicit bound at the calibrated
+// conductivity (MonodomainSolver checks it). A step above the bound (on the calibration's
+// cable or on the heart) cannot be fixed by the bound it reports: the conductivity the target
+// velocity needs is calibrated for the step, so a smaller step moves the bound (the advised
+// 0.43 ms of a 2 ms forward-Euler scene was refused at 0.36 ms). Then smaller steps are tried,
+// each calibrated and checked on the heart, and the largest that works is the advice.
+CvCalibrationResult calibrate_for_stable_step(const CvCalibrationParams& cp, const MonodomainParams& mp,
+                                              const TetMesh& mesh, const EpScene& scene) {
+  const bool explicit_diffusion = mp.scheme == EpScheme::forward_euler || mp.scheme == EpScheme::rk4;
+  auto attempt = [&](double dt) {
+    CvCalibrationParams c = cp;
+    c.ep.dt_ms = dt;
+    CvCalibrationResult cal = calibrate_conduction(c);
+    if (explicit_diffusion) {
+      MonodomainParams heart = mp;
+      heart.dt_ms = dt;
+      heart.conductivity.d0 = cal.d0;
+      heart.conductivity.r = cal.r;
+      (void)MonodomainSolver(mesh, heart, "the heart mesh");  // throws (field dt_ms) above its bound
+    }
+    return cal;
+  };
+  try {
+    return attempt(scene.dt_ms);
+  } catch (const InputError& e) {
+    if (e.field() != "dt_ms") throw;
+    PROHEART_INFO("dt " << scene.dt_ms << " ms is above the explicit bound: searching for a step that works");
+    for (double step = 0.8 * scene.dt_ms; step >= 1e-3 * scene.dt_ms; step *= 0.8) {
+      const double dt = std::floor(step * 1000) / 1000;  // ms to 1 us: the advice is the step checked
+      if (dt <= 0) break;
+      std::optional<CvCalibrationResult> cal;
+      try {
+        cal = attempt(dt);
+      } catch (const InputError& again) {
+        if (again.field() != "dt_ms") throw;
+        continue;
+      }
+      std::ostringstream msg;
+      msg << "step " << scene.dt_ms << " ms is above the stability bound of " << scheme_name(mp.scheme)
+          << " at the conductivity this mesh needs for the target velocity (the conductivity is calibrated for the"
+          << " step, so the bound moves with it); dt_ms = " << dt
+          << " works (calibrated and checked on this mesh: d0 " << cal->d0 << "), or use scheme strang / semi_implicit";
+      throw InputError(scene.source, "dt_ms", msg.str());
+    }
+    throw InputError(scene.source, "dt_ms",
+                     std::string("no step down to a thousandth of the scene's is stable for ") +
+                         scheme_name(mp.scheme) + " on this mesh (" + e.what() + "): use scheme strang / semi_implicit");
+  }
+}
+
+}  // namespace
+
 EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map<std::string, Triangles>& surfaces,
                        const std::vector<int>& labels, const Points& fibres, const std::string& model_source) {
   EpSetup S;
@@ -293,7 +350,7 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
                                              << " of mean edge " << cp.h << " mm for " << cv << " / " << cv_across
                                                            << " mm/ms along / across, " << scheme_name(scene.scheme)
                                                            << ", dt " << scene.dt_ms << " ms");
-    const auto cal = calibrate_conduction(cp);
+    const auto cal = calibrate_for_stable_step(cp, mp, mesh, scene);
     mp.conductivity.d0 = cal.d0;
     mp.conductivity.r = cal.r;
     S.calibration = cal;

@@ -145,6 +145,29 @@ TEST(SimulateHeart, SceneErrorsExit2WithoutOutput) {
   }
 }
 
+// An explicit step above the stability bound is refused with a step that works: the conductivity
+// is calibrated for the step, so the bound the first refusal reports moves with the step (the
+// advised 0.43 ms of a 2 ms forward-Euler scene used to be refused in turn, at 0.36 ms). The
+// advice is run as given and must pass.
+TEST(SimulateHeart, TheAdvisedExplicitStepIsAStepThatWorks) {
+  const fs::path d = test::temp_dir();
+  const fs::path model = write_model(d);
+  const auto s = scene(d, "fe.json", R"({"scheme": "forward_euler", "dt_ms": 2, "duration_ms": 20})");
+  auto r = test::run_tool("simulate-heart", q(model) + " --scene " + q(s) + " -o " + q(d / "fe"));
+  ASSERT_EQ(r.status, 2) << r.output;
+  const std::string key = "dt_ms = ";
+  const auto at = r.output.rfind(key);
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(s.string() + ": dt_ms: "), std::string::npos) << r.output;  // names the scene, not "cable"
+  const double advice = std::stod(r.output.substr(at + key.size()));
+  EXPECT_GT(advice, 0.0);
+  EXPECT_LT(advice, 2.0);
+  const auto s2 = scene(d, "fe2.json", R"({"scheme": "forward_euler", "duration_ms": 20, "dt_ms": )" +
+                                          std::to_string(advice) + "}");
+  r = test::run_tool("simulate-heart", q(model) + " --scene " + q(s2) + " -o " + q(d / "fe2") + " -q");
+  EXPECT_EQ(r.status, 0) << "advised dt_ms " << advice << ":\n" << r.output;
+}
+
 // Values of the wrong JSON type anywhere in the scene (a raw json type_error, exit 1, before the
 // schema moved to lib/ep/scene.h), a step count beyond the cap and a scene nested 300,000 deep
 // (a stack overflow before the loader's depth cap): exit 2 naming the scene and the key path.
