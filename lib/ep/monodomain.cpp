@@ -382,6 +382,19 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       }
     }
     if (bad >= 0) {
+      // A stimulus that alone raises u far beyond [0, 1] (amplitude x pulse length in model
+      // units) blows up any step: name it rather than blame the step.
+      for (const Stimulus& sm : st.stimuli) {
+        const double kick = sm.amplitude * sm.duration_ms / p_.units.ms_per_unit;
+        if (kick > 10.0 && std::find(sm.nodes.begin(), sm.nodes.end(), static_cast<int>(bad)) != sm.nodes.end()) {
+          std::ostringstream os;
+          os << "stimulus " << sm.name << " drove u to " << u[bad] << " at node " << bad << " (t = " << t1
+             << " ms): its amplitude " << sm.amplitude << " over " << sm.duration_ms << " ms would raise u by "
+             << kick << " while u lives in [0, 1] (an amplitude of about 1 excites the tissue); lower the "
+             << "amplitude, a smaller step does not help";
+          throw NumericalError(os.str());
+        }
+      }
       std::ostringstream os;
       os << "aliev-panfilov " << scheme_name(p_.scheme) << " blew up at step " << step + 1 << " (t = "
          << t1 << " ms): u = " << u[bad] << " at node " << bad << " with dt = " << p_.dt_ms

@@ -245,6 +245,14 @@ EpStimuli resolve_ep_stimuli(const EpScene& scene, const TetMesh& mesh,
   }
   for (auto& s : ectopic) out.stimuli.push_back(s);
   PROHEART_REQUIRE(!out.stimuli.empty(), src, "stimuli", "no stimulus left (all sites blocked and none given)");
+  // A scar over the whole heart is a valid scene, but its result (only the stimulated nodes
+  // activate) looks like a failure: say so where the run says what it built.
+  if (!out.tet_scale.empty() &&
+      std::all_of(out.tet_scale.begin(), out.tet_scale.end(), [](double f) { return f == 0; })) {
+    out.built.push_back("no conduction: scars and ablations cover every tet, only the stimulated nodes activate");
+    PROHEART_WARN(src << ": the scars and ablations cover all " << mesh.tet_count()
+                      << " tets with conductivity 0: nothing conducts, only the stimulated nodes will activate");
+  }
   return out;
 }
 

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <fstream>
 
@@ -166,6 +168,33 @@ TEST(SimulateHeart, TheAdvisedExplicitStepIsAStepThatWorks) {
                                           std::to_string(advice) + "}");
   r = test::run_tool("simulate-heart", q(model) + " --scene " + q(s2) + " -o " + q(d / "fe2") + " -q");
   EXPECT_EQ(r.status, 0) << "advised dt_ms " << advice << ":\n" << r.output;
+}
+
+// Two hard cases that used to mislead: a stimulus of absurd amplitude blew up and the message
+// blamed the step (exit 3 now names the stimulus and says a smaller step does not help); a
+// scar over the whole heart ran to exit 0 with only the stimulated nodes active (still exit 0,
+// a valid scene, but the run says so on stderr and in summary.json's "built").
+TEST(SimulateHeart, AHugeStimulusIsNamedAndAWholeHeartScarIsSaid) {
+  const fs::path d = test::temp_dir();
+  const fs::path model = write_model(d);
+  const auto big = scene(d, "big.json", R"({"duration_ms": 10, "default_sites": false,
+      "stimuli": [{"name": "huge", "nodes": [0, 1, 2, 3], "amplitude": 1000, "duration_ms": 4}]})");
+  auto r = test::run_tool("simulate-heart", q(model) + " --scene " + q(big) + " -o " + q(d / "big"));
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_NE(r.output.find("stimulus huge"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a smaller step does not help"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "big" / "ep.h5"));
+  const auto scar = scene(d, "scar.json", R"({"duration_ms": 60,
+      "pathologies": [{"type": "scar", "center": [0, 0, 0], "radius_mm": 10000, "conductivity_factor": 0}]})");
+  r = test::run_tool("simulate-heart", q(model) + " --scene " + q(scar) + " -o " + q(d / "scar"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("only the stimulated nodes will activate"), std::string::npos) << r.output;
+  std::ifstream f(d / "scar" / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(f);
+  bool said = false;
+  for (const auto& b : summary["built"]) said = said || b.get<std::string>().find("no conduction") != std::string::npos;
+  EXPECT_TRUE(said) << summary["built"].dump();
+  EXPECT_LT(summary["activated_nodes"].get<double>(), 0.5 * summary["nodes"].get<double>());
 }
 
 // Values of the wrong JSON type anywhere in the scene (a raw json type_error, exit 1, before the
