@@ -86,6 +86,18 @@ TriangleDistance::TriangleDistance(const TriMesh& mesh, double cell_mm) : mesh_(
         for (int x = l.x(); x <= u.x(); ++x)
           visit(static_cast<std::size_t>(x) + static_cast<std::size_t>(dims_.x()) * (y + static_cast<std::size_t>(dims_.y()) * z));
   };
+  face_box_.resize(static_cast<std::size_t>(mesh_.F.rows()) * 6);
+  for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f) {
+    Vec3 lo = mesh_.V.row(mesh_.F(f, 0)), hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(Vec3(mesh_.V.row(mesh_.F(f, k))));
+      hi = hi.cwiseMax(Vec3(mesh_.V.row(mesh_.F(f, k))));
+    }
+    for (int d = 0; d < 3; ++d) {
+      face_box_[static_cast<std::size_t>(f) * 6 + d] = lo[d];
+      face_box_[static_cast<std::size_t>(f) * 6 + 3 + d] = hi[d];
+    }
+  }
   for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f) cells_of(f, [&](std::size_t c) { ++count[c + 1]; });
   for (std::size_t i = 0; i < ncell; ++i) count[i + 1] += count[i];
   start_ = count;
@@ -100,17 +112,30 @@ double TriangleDistance::distance(const Vec3& q, Vec3* closest) const {
   Vec3i qc;
   for (int d = 0; d < 3; ++d)
     qc[d] = std::clamp(static_cast<int>(std::floor((q[d] - origin_[d]) / cell_)), 0, dims_[d] - 1);
-  double best = std::numeric_limits<double>::infinity();
+  double best = std::numeric_limits<double>::infinity(), best2 = best;
   Vec3 best_p = Vec3::Zero();
   auto visit = [&](int x, int y, int z) {
     const std::size_t c = static_cast<std::size_t>(x) + static_cast<std::size_t>(dims_.x()) * (y + static_cast<std::size_t>(dims_.y()) * z);
+    if (start_[c] == start_[c + 1]) return;
+    // A cell whose box is no closer than the best triangle so far holds no closer triangle part.
+    const Vec3 lo = origin_ + cell_ * Vec3(x, y, z);
+    const Vec3 gap = (lo - q).cwiseMax(q - lo - Vec3::Constant(cell_)).cwiseMax(0.0);
+    if (gap.squaredNorm() >= best2) return;
     for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
       const auto f = static_cast<Eigen::Index>(items_[i]);
+      const double* b = &face_box_[static_cast<std::size_t>(f) * 6];
+      double g2 = 0;
+      for (int d = 0; d < 3; ++d) {
+        const double g = std::max({b[d] - q[d], q[d] - b[3 + d], 0.0});
+        g2 += g * g;
+      }
+      if (g2 >= best2) continue;
       const Vec3 p = closest_point_on_triangle(q, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
                                                mesh_.V.row(mesh_.F(f, 2)));
-      const double d = (p - q).norm();
-      if (d < best) {
-        best = d;
+      const double d2 = (p - q).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        best = std::sqrt(d2);
         best_p = p;
       }
     }

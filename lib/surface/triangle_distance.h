@@ -30,6 +30,7 @@ class TriangleDistance {
   double cell_ = 1;
   Vec3i dims_;
   std::vector<std::uint32_t> start_, items_;
+  std::vector<double> face_box_;  // per face: lo xyz, hi xyz (a cheap bound before the exact distance)
 };
 
 }  // namespace proheart
