@@ -12,7 +12,10 @@
 // report.json (all measures with units and conventions), volumes/rotation/radial/thickness/
 // strain .csv, the matching .png plots, aha_segments.csv and bullseye_<quantity>.png (with AHA
 // labels) and report.html. With --truth (make-phantom's
-// truth.json) the errors are printed beside the values and stored in report.json. With
+// truth.json) the errors are printed beside the values and stored in report.json, and each frame
+// is compared with the phantom's exact surfaces at its time (lib/phantom/phantom_comparison.h):
+// truth_frames.csv, truth_frames_distance.png, truth_frames_dice.png, an HTML section, and the
+// ED/ES distances and Dice with the EF and peak twist errors printed. With
 // --contours (expert contours, Sunnybrook text files) and --dicom (the cine series they were
 // drawn on, also the images of the overlays): the model's contour distance to the experts' on
 // every contoured slice and phase, the LV volumes beside the experts' slice summation
@@ -138,7 +141,11 @@ int main(int argc, char** argv) {
                                           series_frame_of_phase(series, frames));
     }
     TruthComparison tc;
-    if (!truth_path.empty()) tc = compare_with_phantom_truth(a, truth, truth_path);
+    PhantomFrameComparison fc;  // per frame: the model's surfaces against the phantom's exact ones
+    if (!truth_path.empty()) {
+      fc = compare_with_phantom_frames(motion, phantom_from_truth(truth, truth_path));
+      tc = compare_with_phantom_truth(a, truth, truth_path);
+    }
 
     // 4. Outputs.
     const fs::path dir(out_dir);
@@ -146,7 +153,8 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) inputs.emplace_back(truth_path);
     for (const char* f : {"report.json", "report.html", "volumes.csv", "rotation.csv", "radial.csv", "thickness.csv",
                           "strain.csv", "volumes.png", "rotation.png", "radial.png", "thickness.png", "strain.png",
-                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv", "aha_segments.csv", "contours.json"})
+                          "strain_segments.png", "pv_loop.png", "pressure_volume.csv", "aha_segments.csv", "contours.json",
+                          "truth_frames.csv", "truth_frames_distance.png", "truth_frames_dice.png"})
       require_not_an_input(dir / f, inputs);
     for (const auto& q : bullseye_quantities()) require_not_an_input(dir / ("bullseye_" + q + ".png"), inputs);
     create_output_folder(dir);
@@ -158,6 +166,7 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) {
       o.truth = &truth;
       o.truth_file = truth_path;
+      o.truth_frames = &fc;
     }
     if (series.metadata.contains("cycle")) o.cycle = &series.metadata["cycle"];  // simulate-heart's cardiac cycle
     if (!contours.empty()) {
@@ -195,6 +204,8 @@ int main(int argc, char** argv) {
                 a.lv.edv_mm3 / 1000, err("lv_edv_ml").c_str(), a.lv.esv_mm3 / 1000, err("lv_esv_ml").c_str(),
                 a.lv.ef_percent, err("lv_ef_percent").c_str(), tw->peak_twist.value, err("peak_twist_deg").c_str(),
                 tw->peak_twist.time_ms, a.twist_surface.c_str(), (dir / "report.html").c_str());
+    if (!truth_path.empty())
+      for (const auto& line : truth_headlines(fc, tc)) std::printf("heart-report: %s\n", line.c_str());
     return 0;
   });
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -256,6 +257,56 @@ TruthComparison compare_with_phantom_truth(const MotionAnalysis& a, const nlohma
   } catch (const nlohmann::json::exception& ex) {
     throw InputError(file, "", std::string("unexpected truth JSON: ") + ex.what());
   }
+  return out;
+}
+
+CsvTable truth_frames_table(const PhantomFrameComparison& c) {
+  CsvTable t;
+  t.header = {"frame", "time_ms"};
+  for (const auto& s : c.surfaces)
+    for (const char* q : {"_mean_mm", "_p95_mm", "_hausdorff_mm"}) t.header.push_back(s + q);
+  for (const char* q : {"lv_dice", "lv_volume_model_ml", "lv_volume_truth_ml", "lv_volume_error_ml",
+                        "lv_volume_error_percent"})
+    t.header.emplace_back(q);
+  t.columns.resize(t.header.size());
+  for (const auto& f : c.frames) {
+    std::size_t k = 0;
+    t.columns[k++].push_back(f.frame);
+    t.columns[k++].push_back(f.time_ms);
+    for (const auto& s : c.surfaces) {
+      const SurfaceFrameError* e = f.find(s);
+      t.columns[k++].push_back(e ? e->d.mean_mm : std::nan(""));
+      t.columns[k++].push_back(e ? e->d.p95_mm : std::nan(""));
+      t.columns[k++].push_back(e ? e->d.hausdorff_mm : std::nan(""));
+    }
+    for (double v : {f.lv_dice, f.lv_volume_model_ml, f.lv_volume_truth_ml, f.lv_volume_error_ml,
+                     f.lv_volume_error_percent})
+      t.columns[k++].push_back(v);
+  }
+  return t;
+}
+
+std::vector<std::string> truth_headlines(const PhantomFrameComparison& c, const TruthComparison& cycle) {
+  std::vector<std::string> out;
+  char b[320];
+  for (const auto& [name, k] : {std::pair{"ED", c.ed_frame}, {"ES", c.es_frame}}) {
+    if (k < 0 || static_cast<std::size_t>(k) >= c.frames.size()) continue;
+    const PhantomFrameError& f = c.frames[static_cast<std::size_t>(k)];
+    const SurfaceFrameError* lv = f.find("lv_endo");
+    std::snprintf(b, sizeof b,
+                  "vs truth at %s (frame %d, %.1f ms): LV endo mean %.2f mm, Hausdorff %.2f mm (p95 %.2f); LV Dice "
+                  "%.3f; LV volume %.2f ml (truth %.2f, error %+.2f ml, %+.1f %%)",
+                  name, f.frame, f.time_ms, lv ? lv->d.mean_mm : std::nan(""), lv ? lv->d.hausdorff_mm : std::nan(""),
+                  lv ? lv->d.p95_mm : std::nan(""), f.lv_dice, f.lv_volume_model_ml, f.lv_volume_truth_ml,
+                  f.lv_volume_error_ml, f.lv_volume_error_percent);
+    out.emplace_back(b);
+  }
+  auto error = [&](const char* key) {
+    return cycle.json.contains(key) ? cycle.json[key]["error"].get<double>() : std::nan("");
+  };
+  std::snprintf(b, sizeof b, "vs truth over the cycle: EF error %+.2f points, peak twist error %+.2f deg",
+                error("lv_ef_percent"), error("peak_twist_deg"));
+  out.emplace_back(b);
   return out;
 }
 
@@ -627,6 +678,98 @@ nlohmann::json write_heart_report(const MotionAnalysis& a, const fs::path& dir, 
         merged = true;
       }
     if (!merged) rows.push_back(tr);
+  }
+  // Per-frame comparison with the phantom's exact surfaces.
+  if (o.truth_frames) {
+    const PhantomFrameComparison& c = *o.truth_frames;
+    j["truth_frames"] = to_json(c);
+    j["truth_frames"]["file"] = o.truth_file;
+    write_csv(truth_frames_table(c), dir / "truth_frames.csv");
+    data_files.push_back("truth_frames.csv");
+    std::vector<double> ft, dice;
+    for (const auto& f : c.frames) {
+      ft.push_back(f.time_ms);
+      dice.push_back(f.lv_dice);
+    }
+    std::vector<PlotMarker> tm;
+    if (!c.frames.empty())
+      tm = {{c.frames[static_cast<std::size_t>(c.ed_frame)].time_ms, "ED (truth)", {110, 110, 110}},
+            {c.frames[static_cast<std::size_t>(c.es_frame)].time_ms, "ES (truth)", {110, 110, 110}}};
+    static const std::map<std::string, Rgb> surface_color = {{"lv_endo", kRed}, {"rv_endo", kBlue}, {"epi", kBlack}};
+    LinePlot p;
+    p.title = "Distance to the true surfaces";
+    p.x_label = "Time (ms)";
+    p.y_label = "Distance (mm)";
+    for (const auto& s : c.surfaces) {
+      std::vector<double> mean, p95;
+      for (const auto& f : c.frames) {
+        const SurfaceFrameError* e = f.find(s);
+        mean.push_back(e ? e->d.mean_mm : std::nan(""));
+        p95.push_back(e ? e->d.p95_mm : std::nan(""));
+      }
+      const Rgb col = surface_color.count(s) ? surface_color.at(s) : kGrey;
+      p.series.push_back({s + " mean", ft, mean, col, false, true});
+      p.series.push_back({s + " 95th percentile", ft, p95, col, true, false});
+    }
+    p.markers = tm;
+    if (!c.surfaces.empty()) write_line_plot(p, dir / "truth_frames_distance.png");
+    LinePlot q;
+    q.title = "LV cavity overlap with the truth";
+    q.x_label = "Time (ms)";
+    q.y_label = "LV Dice";
+    q.series.push_back({"LV Dice", ft, dice, kRed, false, true});
+    q.markers = tm;
+    write_line_plot(q, dir / "truth_frames_dice.png");
+    HtmlSection sec;
+    sec.heading = "Per-frame error against the phantom's exact surfaces";
+    sec.text = "At each frame the model's surfaces, moved by that frame's displacement, against the phantom's exact "
+               "surfaces at the frame time (rebuilt from the truth's parameters, meshed at " +
+               fmt(c.params.truth_edge_mm, 2) + " mm, every vertex on the analytic surface). Distances (mm) are "
+               "symmetric: mean of the two directed area-weighted means, the larger directed 95th percentile and "
+               "maximum (Hausdorff), sampled every " + fmt(c.params.sample_spacing_mm, 2) +
+               " mm. LV Dice: the model's LV cavity closed by its base against the true cavity, on columns of " +
+               fmt(c.params.dice_grid_mm, 2) + " mm (exact along z). LV volume error = model - truth (analytic). ED "
+               "and ES are the truth's (largest and smallest true LV volume).";
+    if (!c.surfaces.empty())
+      sec.figures.push_back({"truth_frames_distance.png", "Mean (solid) and 95th-percentile (dashed) distance of "
+                                                          "each surface to the true one, per frame (the Hausdorff "
+                                                          "distance, the single worst point, is in the table)."});
+    sec.figures.push_back({"truth_frames_dice.png", "Dice of the model's LV cavity with the true LV cavity, per frame."});
+    HtmlTable tb;
+    tb.header = {"Frame", "Time (ms)"};
+    for (const auto& s : c.surfaces) tb.header.push_back(s + " mean / p95 / Hausdorff (mm)");
+    for (const char* hname : {"LV Dice", "LV volume (ml)", "truth (ml)", "error (ml)", "error (%)"}) tb.header.emplace_back(hname);
+    for (const auto& f : c.frames) {
+      std::string label = std::to_string(f.frame);
+      if (f.frame == c.ed_frame) label += " (ED)";
+      if (f.frame == c.es_frame) label += " (ES)";
+      std::vector<std::string> r{label, fmt(f.time_ms, 1)};
+      for (const auto& s : c.surfaces) {
+        const SurfaceFrameError* e = f.find(s);
+        r.push_back(e ? fmt(e->d.mean_mm, 2) + " / " + fmt(e->d.p95_mm, 2) + " / " + fmt(e->d.hausdorff_mm, 2) : "n/a");
+      }
+      for (const auto& [v, dec] : {std::pair{f.lv_dice, 3}, {f.lv_volume_model_ml, 2}, {f.lv_volume_truth_ml, 2},
+                                   {f.lv_volume_error_ml, 2}, {f.lv_volume_error_percent, 1}})
+        r.push_back(fmt(v, dec));
+      tb.rows.push_back(r);
+    }
+    if (!c.skipped.empty()) {
+      tb.caption = "Not compared (the phantom has no such surface):";
+      for (const auto& s : c.skipped) tb.caption += " " + s;
+      tb.caption += ".";
+    }
+    sec.tables.push_back(tb);
+    sections.push_back(sec);
+    if (!c.frames.empty()) {
+      for (const auto& [name, k] : {std::pair{"ED", c.ed_frame}, {"ES", c.es_frame}}) {
+        const PhantomFrameError& f = c.frames[static_cast<std::size_t>(k)];
+        if (const SurfaceFrameError* lv = f.find("lv_endo")) {
+          rows.push_back({std::string("LV endo mean distance to truth at ") + name, fmt(lv->d.mean_mm, 2), "mm", "", ""});
+          rows.push_back({std::string("LV endo Hausdorff distance to truth at ") + name, fmt(lv->d.hausdorff_mm, 2), "mm", "", ""});
+        }
+        rows.push_back({std::string("LV Dice with truth at ") + name, fmt(f.lv_dice, 3), "", "", ""});
+      }
+    }
   }
   HtmlReport h;
   h.title = o.title;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/motion_analysis.h"
+#include "phantom/phantom_comparison.h"
 
 namespace proheart {
 
@@ -81,6 +82,12 @@ struct HeartReportOptions {
   nlohmann::json metadata = nlohmann::json::object();         ///< stored in report.json ("metadata")
   const nlohmann::json* truth = nullptr;                      ///< phantom truth, or null
   std::string truth_file;
+  /// The per-frame comparison with the phantom's exact surfaces (compare_with_phantom_frames),
+  /// or null. With it the report writes truth_frames.csv, truth_frames_distance.png (mean and
+  /// 95th percentile per surface) and truth_frames_dice.png, a section with the per-frame table
+  /// (mean / p95 / Hausdorff, Dice, LV volumes), summary rows at the truth's ED and ES, and
+  /// "truth_frames" in report.json.
+  const PhantomFrameComparison* truth_frames = nullptr;
   /// A simulated cardiac cycle's per-step record (the series' metadata "cycle", written by
   /// simulate-heart: times_ms, lv/rv_volume_mL, lv/rv_pressure_mmHg), or null. With it the report
   /// adds the pressure-volume loops (pv_loop.png, pressure_volume.csv): the cycle's pressure at
@@ -92,6 +99,16 @@ struct HeartReportOptions {
   nlohmann::json extra_json = nlohmann::json::object();
 };
 
+/// The per-frame comparison as a CSV table: frame, time_ms, per compared surface
+/// <surface>_mean_mm, <surface>_p95_mm, <surface>_hausdorff_mm, then lv_dice, lv_volume_model_ml,
+/// lv_volume_truth_ml, lv_volume_error_ml, lv_volume_error_percent.
+CsvTable truth_frames_table(const PhantomFrameComparison& c);
+
+/// The lines heart-report prints with --truth: at the truth's ED and ES frames the LV
+/// endocardium's mean and Hausdorff distance and the LV Dice; over the cycle the EF error
+/// (points) and the peak twist error (deg) of `cycle` (compare_with_phantom_truth's).
+std::vector<std::string> truth_headlines(const PhantomFrameComparison& frames, const TruthComparison& cycle);
+
 /// The AHA bull's-eye plots write_heart_report draws (bullseye_<quantity>.png), in this order:
 /// peak radial, circumferential and longitudinal strain, peak thickening, time to peak
 /// circumferential strain.
@@ -100,7 +117,8 @@ const std::vector<std::string>& bullseye_quantities();
 /// Writes into `dir` (which must exist): report.json (to_json(a) + metadata + truth
 /// comparison), volumes.csv, rotation.csv, radial.csv, thickness.csv, strain.csv (when computed),
 /// volumes.png, rotation.png, radial.png, thickness.png, strain.png, strain_segments.png (when
-/// computed), pv_loop.png and pressure_volume.csv (with options.cycle), with AHA labels the
+/// computed), pv_loop.png and pressure_volume.csv (with options.cycle), truth_frames.csv,
+/// truth_frames_distance.png and truth_frames_dice.png (with options.truth_frames), with AHA labels the
 /// per-segment peaks aha_segments.csv and the bull's-eye plots bullseye_<quantity>.png (those of
 /// the quantities computed; segments the model lacks drawn as "no data"), report.html. Returns
 /// the report JSON. InputError (field "cycle.<key>") for a cycle record of the wrong shape.

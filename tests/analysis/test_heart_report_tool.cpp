@@ -106,25 +106,31 @@ print('ok')
   ASSERT_EQ(r.status, 0) << r.output;
 }
 
-TEST(HeartReportTool, ReportOfAPrescribedMotionWithTruth) {
+// The prescribed motion's own truth (volumes and rotations per frame, in the phantom's format but
+// without a phantom's "parameters") cannot give the per-frame surface comparison that --truth
+// makes: heart-report refuses it (exit 2, naming the file and "parameters"), before writing
+// anything. The comparison of the cycle's figures with this truth is checked in the library
+// (tests/io/test_report.cpp, exact twist) and, through the tool, on the phantom
+// (tests/io/test_phantom_heart_report.cpp); here the tool's outputs without --truth.
+TEST(HeartReportTool, ReportOfAPrescribedMotionAndItsTruthWithoutPhantomParameters) {
   const fs::path dir = test::temp_dir();
   Case cs;
   write_inputs(cs, dir, cs.f.size(), "", false);
   const auto out = dir / "report";
-  const auto r = test::run_tool("heart-report", "'" + (dir / "model.h5").string() + "' '" + (dir / "series.h5").string() +
-                                                    "' --out '" + out.string() + "' --truth '" +
-                                                    (dir / "truth.json").string() + "'");
+  const std::string args = "'" + (dir / "model.h5").string() + "' '" + (dir / "series.h5").string() + "' --out '" + out.string() + "'";
+  auto r = test::run_tool("heart-report", args + " --truth '" + (dir / "truth.json").string() + "'");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("truth.json: parameters"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "report.json"));
+  r = test::run_tool("heart-report", args);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("EF"), std::string::npos);
   EXPECT_NE(r.output.find("peak twist"), std::string::npos);
-  EXPECT_NE(r.output.find("truth"), std::string::npos);
   const auto py = test::run_python(R"(
 import json, os, csv
 d = ')" + out.string() + R"('
 j = json.load(open(os.path.join(d, 'report.json')))
-tc = j['truth_comparison']
-print('ef_err', tc['lv_ef_percent']['error'])
-print('twist_err', tc['peak_twist_deg']['error'])
+assert 'truth_comparison' not in j
 print('twist', j['summary']['peak_twist_deg'])
 print('base_es', j['motion']['epi']['levels']['base']['rotation_deg'][2])
 print('apex_es', j['motion']['epi']['levels']['apex']['rotation_deg'][2])
@@ -138,18 +144,13 @@ print('files ok')
   ASSERT_EQ(py.status, 0) << py.output;
   std::istringstream in(py.output);
   std::string k;
-  double ef_err = 1e9, tw_err = 1e9, tw = 0, base = 0, apex = 0;
+  double tw = 0, base = 0, apex = 0;
   while (in >> k) {
-    if (k == "ef_err") in >> ef_err;
-    if (k == "twist_err") in >> tw_err;
     if (k == "twist") in >> tw;
     if (k == "base_es") in >> base;
     if (k == "apex_es") in >> apex;
   }
-  // EF: within the coarse polyhedron's twist discretisation (exact without twist, see
-  // test_motion_analysis); rotations exact (linear in z); base clockwise, apex counter-clockwise.
-  EXPECT_LT(std::abs(ef_err), 0.2);
-  EXPECT_LT(std::abs(tw_err), 1e-6);
+  // Base clockwise, apex counter-clockwise.
   EXPECT_GT(tw, 5);
   EXPECT_LT(base, 0);
   EXPECT_GT(apex, 0);
