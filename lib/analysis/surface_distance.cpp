@@ -99,12 +99,13 @@ SurfaceDistanceStats surface_distance_stats(const TriMesh& a, const TriMesh& b, 
                    "distance between surfaces needs faces on both, got " << a.face_count() << " and "
                                                                          << b.face_count());
   PROHEART_REQUIRE(spacing > 0 && std::isfinite(spacing), "", "sample_spacing_mm", "must be > 0, got " << spacing);
-  // Buckets of a few faces (the queries lie near the surface: a few rings suffice).
+  // Buckets of a few faces: near queries check few triangles, far ones (a poor model, 10-20 mm
+  // off) few rings of buckets (4.5 face sizes: measured fastest of 3, 4.5, 6 and 10 on both).
   auto cell = [](const TriMesh& m) {
     double area = 0;
     for (Eigen::Index f = 0; f < m.face_count(); ++f)
       area += 0.5 * (m.V.row(m.F(f, 1)) - m.V.row(m.F(f, 0))).cross(m.V.row(m.F(f, 2)) - m.V.row(m.F(f, 0))).norm();
-    return 3 * std::sqrt(area / static_cast<double>(m.face_count()));
+    return 4.5 * std::sqrt(area / static_cast<double>(m.face_count()));
   };
   const TriangleDistance to_a(a, cell(a)), to_b(b, cell(b));
   const Directed ab = directed(a, to_b, spacing), ba = directed(b, to_a, spacing);

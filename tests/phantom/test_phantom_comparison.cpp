@@ -83,16 +83,16 @@ TEST(PhantomComparison, ThePhantomsOwnSurfacesHaveNoError) {
   }
   std::printf("own surfaces: ES LV volume error %.4f mL (%.3f %%)\n", c.frames[1].lv_volume_error_ml,
               c.frames[1].lv_volume_error_percent);
-  // A coarser model (2.5 mm edges) against the 1 mm truth: chords only. Its largest sagitta is
-  // about edge^2 / (8 rho), rho >= 14 mm (the LV apex, a^2 / c at ED): < 0.06 mm, and its mean
-  // a fraction of that.
+  // A coarser model (2.5 mm edges) against the truth meshed at the default 1.5 mm: chords only.
+  // Each one's largest sagitta is about edge^2 / (8 rho), rho >= 14 mm (the LV apex, a^2 / c at
+  // ED): together < 0.08 mm, and the mean a fraction of that.
   const PhantomFrameComparison coarse = compare_with_phantom_frames(phantom_model(ph, 2.5, {0, ph.es_time_ms()}), ph);
   for (const auto& f : coarse.frames) {
     const SurfaceFrameError* lv = f.find("lv_endo");
     ASSERT_TRUE(lv);
     std::printf("2.5 mm model at %.0f ms: lv_endo mean %.4f p95 %.4f hausdorff %.4f mm, dice %.5f\n", f.time_ms,
                 lv->d.mean_mm, lv->d.p95_mm, lv->d.hausdorff_mm, f.lv_dice);
-    EXPECT_LT(lv->d.hausdorff_mm, 2.5 * 2.5 / (8 * 14.0) + 0.01);
+    EXPECT_LT(lv->d.hausdorff_mm, (2.5 * 2.5 + 1.5 * 1.5) / (8 * 14.0) + 0.01);
     EXPECT_LT(lv->d.mean_mm, 0.03);
     EXPECT_GT(f.lv_dice, 0.995);
   }
