@@ -47,7 +47,7 @@ cases=(
   "cine-mri-8mm-fine-mesh|--modality mri --spacing 1.5 1.5 8 --frames 10 --snr 25 --seed 3||--cell-size 3|nopeer"
 )
 csv="$work/segment.csv"
-echo "sequence,model,frames,tets,wall_s,ef_true,ef,ef_error,esv_error_ml,max_volume_error_ml,peak_twist_error_deg,es_surface_error_mm,status" >"$csv"
+echo "sequence,model,frames,tets,wall_s,ef_true,ef,ef_error,esv_error_ml,max_volume_error_ml,peak_twist_error_deg,es_surface_error_mm,es_lv_mean_mm,es_lv_p95_mm,es_lv_hausdorff_mm,es_lv_dice,min_lv_dice,report_s,status" >"$csv"
 pcsv="$work/segment_elastix.csv"
 echo "sequence,frames,voxels,wall_s,ef_true,ef,ef_error,esv_error_ml,max_volume_error_ml,es_surface_error_mm,ed_surface_error_mm,status" >"$pcsv"
 for c in "${cases[@]}"; do
@@ -64,17 +64,20 @@ for c in "${cases[@]}"; do
   "$bin/mesh-from-image" "$d/ed/labels.nii.gz" --labels 1 ${case_mesh:-$mesh_args} --out "$d/m" -q >/dev/null
   for model in passive proactive model-only; do
     out="$d/$model"
+    report_s=""
     if "$bin/segment-sequence" "$d/m/heart.h5" "$d/seq/image.nii.gz" -o "$out" --model "$model" -q \
          >"$d/$model.log" 2>&1 &&
+       t0=$(date +%s.%N) &&
        "$bin/heart-report" "$d/m/heart.h5" "$out/series.h5" -o "$out/report" --truth "$d/seq/truth.json" -q \
          >>"$d/$model.log" 2>&1; then
       status=ok
+      report_s=$(echo "$(date +%s.%N) - $t0" | bc)
     else
       status="failed: $(tail -n 1 "$d/$model.log" | tr ',' ';' | cut -c1-120)"
     fi
-    /usr/bin/python3 - "$name" "$model" "$out" "$status" "$d/seq" "$here" >>"$csv" <<'PY'
+    /usr/bin/python3 - "$name" "$model" "$out" "$status" "$d/seq" "$here" "$report_s" >>"$csv" <<'PY'
 import json, sys
-name, model, out, status, seq, here = sys.argv[1:7]
+name, model, out, status, seq, here, report_s = sys.argv[1:8]
 sys.path.insert(0, here)
 try:
     s = json.load(open(out + "/summary.json"))
@@ -91,9 +94,17 @@ try:
             "%s/surfaces/frame_%03d_lv_endo.vtp" % (out, es), seq + "/" + tr["frames"][es]["surfaces"]["lv_endo"]))
     except Exception as e:
         row.append("")
+    # heart-report --truth's per-frame comparison (report.json truth_frames): at the truth's ES
+    # frame the symmetric mean / p95 / Hausdorff distance between the model's lv_endo and the true
+    # one, the LV Dice; and the smallest LV Dice over the frames.
+    tf = json.load(open(out + "/report/report.json"))["truth_frames"]
+    es = tf["es"]
+    row += ["%.2f" % es["lv_endo"]["mean_mm"], "%.2f" % es["lv_endo"]["p95_mm"], "%.2f" % es["lv_endo"]["hausdorff_mm"],
+            "%.3f" % es["lv_dice"], "%.3f" % min(f["lv_dice"] for f in tf["frames"]),
+            "%.1f" % float(report_s) if report_s else ""]
     row.append(status)
 except Exception as e:  # a failed run: its status says why
-    row = [name, model, "", "", "", "", "", "", "", "", "", "", status]
+    row = [name, model] + [""] * 16 + [status]
 print(",".join(str(x) for x in row))
 PY
     echo "$name $model: $status" >&2
@@ -138,15 +149,23 @@ with open(sys.argv[2], "w") as f:
             "ejecting 40 %% (LV and RV), below the model's own 60 %%; `cine-mri-8mm-fine-mesh`: the model meshed "
             "with mesh-from-image's defaults (about 35k tets) instead of the coarse settings. Times are wall times on a shared "
             "machine (see the load above). ES surface error: mean distance (mm) from the vertices of the phantom's "
-            "true ES LV endocardium to the model's ES `lv_endo` surface.%s\n\n"
+            "true ES LV endocardium to the model's ES `lv_endo` surface (as the peer's below). ES LV mean / p95 / "
+            "Hausdorff: `heart-report --truth`'s per-frame comparison at the truth's ES frame, symmetric between the "
+            "model's `lv_endo` and the phantom's exact one (mean of both directed means, larger directed 95th "
+            "percentile and maximum); ES LV Dice: the model's LV cavity closed by its base against the true cavity "
+            "(0.5 mm columns); min LV Dice: the smallest over the frames; report time: the wall time of "
+            "`heart-report --truth` (its per-frame comparison included).%s\n\n"
             % (sys.argv[4], "" if subset == "all" else " Cases run: %s (a subset, `--cases`)." % subset.strip(",")))
     f.write("| sequence | model | frames | tets | time (s) | EF true (%) | EF (%) | EF error (points) | "
-            "ESV error (mL) | max volume error (mL) | peak twist error (deg) | ES surface error (mm) | status |\n")
-    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "ESV error (mL) | max volume error (mL) | peak twist error (deg) | ES surface error (mm) | "
+            "ES LV mean / p95 / Hausdorff (mm) | ES LV Dice | min LV Dice | report time (s) | status |\n")
+    f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for r in rows:
+        r["es_lv"] = " / ".join([r["es_lv_mean_mm"], r["es_lv_p95_mm"], r["es_lv_hausdorff_mm"]]) if r["es_lv_mean_mm"] else ""
         f.write("| " + " | ".join(r[k] for k in ["sequence", "model", "frames", "tets", "wall_s", "ef_true", "ef",
                                                   "ef_error", "esv_error_ml", "max_volume_error_ml",
-                                                  "peak_twist_error_deg", "es_surface_error_mm", "status"]) + " |\n")
+                                                  "peak_twist_error_deg", "es_surface_error_mm", "es_lv", "es_lv_dice",
+                                                  "min_lv_dice", "report_s", "status"]) + " |\n")
     if not peer:
         sys.exit(0)
     f.write("\n## elastix propagation (peer)\n\n")
