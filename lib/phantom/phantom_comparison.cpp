@@ -105,7 +105,8 @@ PhantomFrameComparison compare_with_phantom_frames(const HeartMotion& m, const P
   const double period = ph.period_ms();
   for (std::size_t k = 0; k < m.times_ms.size(); ++k) {
     const double t = m.times_ms[k];
-    PROHEART_REQUIRE(std::isfinite(t) && t >= -1e-6 && t <= period + 1e-6, m.series_file, "times_ms",
+    // 1 us of slack, as the truth frames are matched (a NIfTI stores the frame interval in float32).
+    PROHEART_REQUIRE(std::isfinite(t) && t >= -1e-3 && t <= period + 1e-3, m.series_file, "times_ms",
                      "frame " << k << " at " << t << " ms lies outside the truth's cycle [0, " << period << "] ms");
   }
   const auto lv = m.surfaces.find("lv_endo");
