@@ -143,7 +143,13 @@ int main(int argc, char** argv) {
     TruthComparison tc;
     PhantomFrameComparison fc;  // per frame: the model's surfaces against the phantom's exact ones
     if (!truth_path.empty()) {
-      fc = compare_with_phantom_frames(motion, phantom_from_truth(truth, truth_path));
+      // The per-frame comparison needs the phantom's parameters (make-phantom writes them); a
+      // truth of volumes and rotations alone still gives the cycle's errors.
+      if (truth.contains("parameters"))
+        fc = compare_with_phantom_frames(motion, phantom_from_truth(truth, truth_path));
+      else
+        PROHEART_WARN(truth_path << ": no \"parameters\" (the phantom's): the cycle's errors only, no per-frame "
+                                    "comparison with the exact surfaces");
       tc = compare_with_phantom_truth(a, truth, truth_path);
     }
 
@@ -166,7 +172,7 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) {
       o.truth = &truth;
       o.truth_file = truth_path;
-      o.truth_frames = &fc;
+      if (!fc.frames.empty()) o.truth_frames = &fc;
     }
     if (series.metadata.contains("cycle")) o.cycle = &series.metadata["cycle"];  // simulate-heart's cardiac cycle
     if (!contours.empty()) {

@@ -107,35 +107,37 @@ print('ok')
 }
 
 // The prescribed motion's own truth (volumes and rotations per frame, in the phantom's format but
-// without a phantom's "parameters") cannot give the per-frame surface comparison that --truth
-// makes: heart-report refuses it (exit 2, naming the file and "parameters"), before writing
-// anything. The comparison of the cycle's figures with this truth is checked in the library
-// (tests/io/test_report.cpp, exact twist) and, through the tool, on the phantom
-// (tests/io/test_phantom_heart_report.cpp); here the tool's outputs without --truth.
-TEST(HeartReportTool, ReportOfAPrescribedMotionAndItsTruthWithoutPhantomParameters) {
+// without a phantom's "parameters"): the cycle's errors against it, exact for the twist; the
+// per-frame comparison with the exact surfaces needs the parameters, so it is left out with a
+// warning (tests/io/test_phantom_heart_report.cpp has it on the phantom).
+TEST(HeartReportTool, ReportOfAPrescribedMotionWithTruth) {
   const fs::path dir = test::temp_dir();
   Case cs;
   write_inputs(cs, dir, cs.f.size(), "", false);
   const auto out = dir / "report";
-  const std::string args = "'" + (dir / "model.h5").string() + "' '" + (dir / "series.h5").string() + "' --out '" + out.string() + "'";
-  auto r = test::run_tool("heart-report", args + " --truth '" + (dir / "truth.json").string() + "'");
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("truth.json: parameters"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out / "report.json"));
-  r = test::run_tool("heart-report", args);
+  const auto r = test::run_tool("heart-report", "'" + (dir / "model.h5").string() + "' '" + (dir / "series.h5").string() +
+                                                    "' --out '" + out.string() + "' --truth '" +
+                                                    (dir / "truth.json").string() + "'");
   ASSERT_EQ(r.status, 0) << r.output;
+  // A truth without the phantom's parameters: the cycle's errors, and a warning that the
+  // per-frame comparison with the exact surfaces needs them.
+  EXPECT_NE(r.output.find("no \"parameters\""), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("EF"), std::string::npos);
   EXPECT_NE(r.output.find("peak twist"), std::string::npos);
+  EXPECT_NE(r.output.find("truth"), std::string::npos);
   const auto py = test::run_python(R"(
 import json, os, csv
 d = ')" + out.string() + R"('
 j = json.load(open(os.path.join(d, 'report.json')))
-assert 'truth_comparison' not in j
+tc = j['truth_comparison']
+print('ef_err', tc['lv_ef_percent']['error'])
+print('twist_err', tc['peak_twist_deg']['error'])
 print('twist', j['summary']['peak_twist_deg'])
 print('base_es', j['motion']['epi']['levels']['base']['rotation_deg'][2])
 print('apex_es', j['motion']['epi']['levels']['apex']['rotation_deg'][2])
 print('ed', j['ed_frame'], 'es', j['es_frame'])
 print('opts', j['metadata']['made_by']['options']['levels'])
+assert 'truth_frames' not in j
 for f in ['report.html', 'volumes.png', 'rotation.png', 'radial.png', 'thickness.png', 'strain.png',
           'volumes.csv', 'rotation.csv', 'radial.csv', 'thickness.csv', 'strain.csv']:
     assert os.path.getsize(os.path.join(d, f)) > 0, f
@@ -144,13 +146,18 @@ print('files ok')
   ASSERT_EQ(py.status, 0) << py.output;
   std::istringstream in(py.output);
   std::string k;
-  double tw = 0, base = 0, apex = 0;
+  double ef_err = 1e9, tw_err = 1e9, tw = 0, base = 0, apex = 0;
   while (in >> k) {
+    if (k == "ef_err") in >> ef_err;
+    if (k == "twist_err") in >> tw_err;
     if (k == "twist") in >> tw;
     if (k == "base_es") in >> base;
     if (k == "apex_es") in >> apex;
   }
-  // Base clockwise, apex counter-clockwise.
+  // EF: within the coarse polyhedron's twist discretisation (exact without twist, see
+  // test_motion_analysis); rotations exact (linear in z); base clockwise, apex counter-clockwise.
+  EXPECT_LT(std::abs(ef_err), 0.2);
+  EXPECT_LT(std::abs(tw_err), 1e-6);
   EXPECT_GT(tw, 5);
   EXPECT_LT(base, 0);
   EXPECT_GT(apex, 0);
