@@ -223,6 +223,30 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       }
   };
 
+  // A stimulus that alone raises u far beyond [0, 1] (amplitude x pulse length in model units)
+  // blows up any step: when it is on during a failed step, the failure is named as its, not
+  // blamed on the step.
+  static constexpr const char* kStimulusAdvice =
+      ": u lives in [0, 1] and an amplitude of about 1 excites the tissue; lower the amplitude, a smaller step "
+      "does not help";
+  auto stimulus_runaway = [&](double t0, double t1) -> std::string {
+    for (const Stimulus& sm : st.stimuli) {
+      const double kick = sm.amplitude * sm.duration_ms / p_.units.ms_per_unit;
+      if (!(kick > 10.0)) continue;
+      const int pulses = sm.period_ms > 0 ? std::max(sm.count, 1) : 1;
+      for (int j = 0; j < pulses; ++j) {
+        const double on = sm.onset_ms + j * sm.period_ms;
+        if (on <= t1 && t0 < on + sm.duration_ms) {
+          std::ostringstream os;
+          os << "stimulus " << sm.name << " (amplitude " << sm.amplitude << " over " << sm.duration_ms
+             << " ms: it alone would raise u by " << kick << ")";
+          return os.str();
+        }
+      }
+    }
+    return {};
+  };
+
   // u <- A^-1 rhs (semi_implicit, strang): CG warm-started from the current u, or the factor.
   const long cg_before = cg_ ? cg_->total_iterations() : 0, cg_solves_before = cg_ ? cg_->solves() : 0;
   long cur_step = 0;
@@ -231,6 +255,12 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       if (cg_) cg_->solve(rhs, u);
       else solver_->solve(rhs, u);
     } catch (const NumericalError& e) {
+      const double t1 = (cur_step + 1) * p_.dt_ms;
+      if (const std::string why = stimulus_runaway(t1 - p_.dt_ms, t1); !why.empty()) {
+        std::ostringstream os;
+        os << why << " made the linear solve fail (t = " << t1 << " ms: " << e.what() << ")" << kStimulusAdvice;
+        throw NumericalError(os.str());
+      }
       std::ostringstream os;
       os << "aliev-panfilov " << scheme_name(p_.scheme) << " failed at step " << cur_step + 1 << " (t = "
          << (cur_step + 1) * p_.dt_ms << " ms) with dt = " << p_.dt_ms << " ms: " << e.what()
@@ -382,18 +412,10 @@ EpResult MonodomainSolver::run(const EpRunSettings& st) const {
       }
     }
     if (bad >= 0) {
-      // A stimulus that alone raises u far beyond [0, 1] (amplitude x pulse length in model
-      // units) blows up any step: name it rather than blame the step.
-      for (const Stimulus& sm : st.stimuli) {
-        const double kick = sm.amplitude * sm.duration_ms / p_.units.ms_per_unit;
-        if (kick > 10.0 && std::find(sm.nodes.begin(), sm.nodes.end(), static_cast<int>(bad)) != sm.nodes.end()) {
-          std::ostringstream os;
-          os << "stimulus " << sm.name << " drove u to " << u[bad] << " at node " << bad << " (t = " << t1
-             << " ms): its amplitude " << sm.amplitude << " over " << sm.duration_ms << " ms would raise u by "
-             << kick << " while u lives in [0, 1] (an amplitude of about 1 excites the tissue); lower the "
-             << "amplitude, a smaller step does not help";
-          throw NumericalError(os.str());
-        }
+      if (const std::string why = stimulus_runaway(t0, t1); !why.empty()) {
+        std::ostringstream os;
+        os << why << " drove u to " << u[bad] << " at node " << bad << " (t = " << t1 << " ms)" << kStimulusAdvice;
+        throw NumericalError(os.str());
       }
       std::ostringstream os;
       os << "aliev-panfilov " << scheme_name(p_.scheme) << " blew up at step " << step + 1 << " (t = "

@@ -219,7 +219,9 @@ TEST(Monodomain, StepAboveExplicitBoundRefused) {
 TEST(Monodomain, BlowUpCaughtNeverNaN) {
   const Cable c = cable(5, 0.25);
   // Every scheme and implicit solver: the runaway (or the NaN it makes inside a Strang reaction
-  // step, before the linear solve) is reported with the step and a smaller step.
+  // step, before the linear solve) is caught and reported. This one is the stimulus's (it alone
+  // raises u by 1e9): the message names it and says a smaller step does not help (it used to
+  // blame the step, issue 13).
   struct Case { EpScheme s; EpLinearSolver l; double dt; };
   for (const Case k : {Case{EpScheme::forward_euler, EpLinearSolver::cg, 0.005},
                        Case{EpScheme::semi_implicit, EpLinearSolver::cg, 0.005},
@@ -238,8 +240,9 @@ TEST(Monodomain, BlowUpCaughtNeverNaN) {
     } catch (const NumericalError& e) {
       const std::string w = e.what();
       std::printf("  %s\n", w.c_str());
-      EXPECT_NE(w.find("at step"), std::string::npos) << w;
-      EXPECT_NE(w.find("dt_ms ="), std::string::npos) << w;
+      EXPECT_NE(w.find("stimulus huge"), std::string::npos) << w;
+      EXPECT_NE(w.find("(t = "), std::string::npos) << w;
+      EXPECT_NE(w.find("a smaller step does not help"), std::string::npos) << w;
     }
   }
 }

@@ -168,22 +168,29 @@ TEST(PhantomHeartReport, PerFrameSurfaceErrorIsTheMeshingErrorAndAPerturbationCo
 
 // A truth without the phantom's parameters, and a series whose frames lie outside the truth's
 // cycle (a truth of a 500 ms cycle for a 1000 ms series): exit 2 naming the file and the field.
-TEST(PhantomHeartReport, TruthWithoutParametersOrOutsideItsCycleExitsTwo) {
+// A truth without the phantom's parameters gives the cycle's errors and no per-frame comparison
+// (a warning says why); a series outside the truth's cycle exits 2 before writing anything.
+TEST(PhantomHeartReport, TruthWithoutParametersWarnsAndOutsideItsCycleExitsTwo) {
   const fs::path c = phantom_motion_case(), dir = test::temp_dir();
   auto truth = read_json(c / "motion/truth.json");
-  const std::string args = "'" + (c / "mesh/heart.h5").string() + "' '" + (c / "motion/series.h5").string() + "' --out '" +
-                           dir.string() + "/report' --no-strain --no-thickness --truth ";
+  const std::string args = "'" + (c / "mesh/heart.h5").string() + "' '" + (c / "motion/series.h5").string() +
+                           "' --no-strain --no-thickness --truth ";
   auto t1 = truth;
   t1.erase("parameters");
   std::ofstream(dir / "no_params.json") << t1.dump();
-  auto r = test::run_tool("heart-report", args + "'" + (dir / "no_params.json").string() + "'");
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("no_params.json: parameters"), std::string::npos) << r.output;
+  auto r = test::run_tool("heart-report", args + "'" + (dir / "no_params.json").string() + "' -o '" +
+                                              (dir / "cycle_only").string() + "'");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("no_params.json: no \"parameters\""), std::string::npos) << r.output;
+  const auto cycle_only = read_json(dir / "cycle_only" / "report.json");
+  EXPECT_TRUE(cycle_only.contains("truth_comparison"));
+  EXPECT_FALSE(cycle_only.contains("truth_frames"));
+  EXPECT_FALSE(fs::exists(dir / "cycle_only" / "truth_frames.csv"));
   auto t2 = truth;
   t2["parameters"]["period_ms"] = 500;
   t2["summary"]["period_ms"] = 500;
   std::ofstream(dir / "short.json") << t2.dump();
-  r = test::run_tool("heart-report", args + "'" + (dir / "short.json").string() + "'");
+  r = test::run_tool("heart-report", args + "'" + (dir / "short.json").string() + "' -o '" + (dir / "report").string() + "'");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("series.h5: times_ms"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("outside the truth's cycle"), std::string::npos) << r.output;
