@@ -38,14 +38,14 @@ const fs::path& sample_heart() {
   return model;
 }
 
-/// The sample heart meshed coarse (5 mm cells, ~11k tets), for the calibration tests: a search
-/// of several beats, whose property (the target EF reached, a numerical failure searched below)
-/// does not depend on the resolution.
+/// The sample heart meshed coarser (4 mm cells, 16k tets), for the calibration tests: searches
+/// of several beats whose properties (the target EF reached; a beat that inverts a tet at the
+/// default sigma0 searched below, as on the 35k-tet heart) hold at this resolution too.
 const fs::path& coarse_sample_heart() {
-  static const fs::path model = test::shared_case("cycle-coarse-heart", {"mesh-from-image"}, [](const fs::path& d) {
+  static const fs::path model = test::shared_case("cycle-heart-4mm", {"mesh-from-image"}, [](const fs::path& d) {
     const auto r = test::run_tool("mesh-from-image", "'" + std::string(PROHEART_SOURCE_DIR) +
-                                                         "/sample_data/static/labels.nii.gz' --labels 1 --cell-size 5 "
-                                                         "--facet-size 5 --decimate-faces 4000 -q -o '" +
+                                                         "/sample_data/static/labels.nii.gz' --labels 1 --cell-size 4 "
+                                                         "--facet-size 4 --decimate-faces 6000 -q -o '" +
                                                          (d / "coarse").string() + "'");
     ASSERT_EQ(r.status, 0) << r.output;
   }) / "coarse" / "heart.h5";
@@ -235,14 +235,14 @@ TEST(CycleTool, CalibratedSigma0HitsTheTargetEjectionFraction) {
 }
 
 TEST(CycleTool, ACalibrationThatFailsNumericallySearchesBelowTheFailure) {
-  // With no inverted tet tolerated, the sample heart's beat fails at the default sigma0 (its RV
-  // cusps invert) and at half of it; a low EF target is still reached below the failure, as a
-  // dilated, thin-walled patient heart needs (the Sunnybrook LV fails at 61 kPa). (A low target:
-  // each trial is a beat of the 35k-tet heart, and this one is reached in four.)
+  // With no inverted tet tolerated, the sample heart's beat fails at the default sigma0 (a tet
+  // inverts at 142 ms on this 16k-tet mesh, as the RV cusps do on the 35k-tet one); a low EF
+  // target is still reached below the failure, as a dilated, thin-walled patient heart needs (the
+  // Sunnybrook LV fails at 61 kPa). (A low target: each trial is a beat; this one takes six.)
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
   std::ofstream(d / "cal.json") << R"({"ep_model": "eikonal", "mechanics": {"target_ef_percent": 7.5, "max_inverted_fraction": 0}})";
-  auto r = test::run_tool("simulate-heart", "'" + sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run -v");
+  auto r = test::run_tool("simulate-heart", "'" + coarse_sample_heart().string() + "' --scene " + q + "/cal.json --out " + q + "/run -v");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("numerical failure, taken as too strong"), std::string::npos) << r.output;
   const nlohmann::json s = read_json(d / "run" / "summary.json");
@@ -303,7 +303,7 @@ print(' '.join('%g' % x for x in starts), '|', '%.6f' % drift, int(scar.sum()), 
 TEST(CycleTool, MechanicsWithoutFibresOrWithBadKeysIsAClearError) {
   const fs::path d = test::temp_dir();
   const std::string q = "'" + d.string() + "'";
-  auto r = test::mesh_phantom_ed(d, "3 3 3", "--no-fibres --cell-size 6 --facet-size 6 --decimate-faces 1500", "m");
+  auto r = test::mesh_phantom_ed(d, "3 3 3", "--no-fibres --cell-size 7 --facet-size 6 --facet-distance 1.5 --decimate-faces 1500", "m");
   ASSERT_EQ(r.status, 0) << r.output;
   std::ofstream(d / "a.json") << R"({"ep_model": "eikonal", "mechanics": "active"})";
   std::ofstream(d / "b.json") << R"({"ep_model": "eikonal", "mechanics": {"model": "active", "E_along_kPa": "stiff"}})";
