@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 
 namespace proheart {
 namespace fs = std::filesystem;
@@ -122,8 +123,14 @@ long atomic_temp_pid(const std::string& name) {
 int remove_stale_temporaries(const fs::path& dir) {
   std::error_code ec;
   int removed = 0;
+  std::vector<fs::path> stagings;  // dealt with after the listing: finishing a commit adds files
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
+    std::error_code dec;
+    if (output_staging_pid(name) > 0 && it->is_directory(dec)) {  // an OutputSet's staging folder
+      stagings.push_back(it->path());
+      continue;
+    }
     const long pid = atomic_temp_pid(name);
     if (pid <= 0 || !it->is_regular_file(ec)) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // running (or not ours to ask)
@@ -133,6 +140,8 @@ int remove_stale_temporaries(const fs::path& dir) {
       PROHEART_INFO("removed " << it->path().string() << ", a temporary of process " << pid << " that is gone");
     }
   }
+  for (const auto& s : stagings)
+    if (finish_or_remove_stale_staging(s)) ++removed;
   return removed;
 }
 

@@ -47,7 +47,9 @@ long atomic_temp_pid(const std::string& name);
 
 /// Removes the AtomicFile temporaries in `dir` (not below it) whose writing process is gone
 /// (kill(pid, 0) fails with ESRCH): what a killed run left. A temporary of a running process
-/// (or of a process that reuses a dead one's id) is left alone. Returns how many were removed.
+/// (or of a process that reuses a dead one's id) is left alone. A dead process's OutputSet
+/// staging folder (".staging-PID-N/") is removed, or its commit finished when it was journaled
+/// (core/output_set.h). Returns how many temporaries and staging folders were dealt with.
 int remove_stale_temporaries(const std::filesystem::path& dir);
 
 /// The checks of create_output_folder without creating anything, for tools to fail before
