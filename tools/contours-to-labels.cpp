@@ -31,6 +31,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "image/contours.h"
 #include "image/image_io.h"
 #include "io/report.h"
@@ -105,12 +106,13 @@ int main(int argc, char** argv) {
                                {"phase", c.phase},
                                {"points", c.pixels.size()}});
 
-    create_output_folder(out);
+    OutputSet set(out, "contours.json");  // one set (core/output_set.h), contours.json (listing it) last
     j["made_by"] = tool.record();
     NiftiWriteOptions how_made;
     how_made.comment = j["made_by"].dump();
-    for (std::size_t n = 0; n < phases.size(); ++n) write_image(phases[n].labels, out / names[n], how_made);
-    write_json_file(j, out / "contours.json");  // last: its presence says the folder is complete
+    for (std::size_t n = 0; n < phases.size(); ++n) write_image(phases[n].labels, set.staged(names[n]), how_made);
+    write_json_file(j, set.staged("contours.json"));
+    set.commit();  // contours.json last: it lists the labels files, its presence says they are complete
     for (std::size_t n = 0; n < phases.size(); ++n) {
       const auto& p = phases[n];
       std::printf("contours-to-labels: phase %d (%.0f ms): %zu endo and %zu epi contours, cavity %.1f mL, "

@@ -43,6 +43,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "image/contours.h"
 #include "image/image_io.h"
 #include "io/contour_report.h"
@@ -163,7 +164,7 @@ int main(int argc, char** argv) {
                           "truth_frames.csv", "truth_frames_distance.png", "truth_frames_dice.png"})
       require_not_an_input(dir / f, inputs);
     for (const auto& q : bullseye_quantities()) require_not_an_input(dir / ("bullseye_" + q + ".png"), inputs);
-    create_output_folder(dir);
+    OutputSet set(dir, "report.json");  // one set (core/output_set.h), report.json (listing it) last
     HeartReportOptions o;
     o.inputs = {{"Model", model_path}, {"Series", series_path}, {"Frames", std::to_string(a.times_ms.size())}};
     if (!truth_path.empty()) o.inputs.push_back({"Truth", truth_path});
@@ -176,7 +177,7 @@ int main(int argc, char** argv) {
     }
     if (series.metadata.contains("cycle")) o.cycle = &series.metadata["cycle"];  // simulate-heart's cardiac cycle
     if (!contours.empty()) {
-      const std::vector<fs::path> overlays = write_contour_overlays(model, series, read_sequence(dicom_dir), contours, dir);
+      const std::vector<fs::path> overlays = write_contour_overlays(model, series, read_sequence(dicom_dir), contours, set.staging());
       o.extra_sections.push_back(contour_report_section(cc, expert_volumes, overlays));
       nlohmann::json vj = nlohmann::json::array();
       for (const auto& r : expert_volumes)
@@ -187,14 +188,15 @@ int main(int argc, char** argv) {
       cj["dicom"] = dicom_dir;
       cj["contours"] = contours_dir;
       o.extra_json["expert_contours"] = cj;
-      write_json_file(cj, dir / "contours.json");
+      write_json_file(cj, set.staged("contours.json"));
       for (const auto& p : cc.phases)
         std::printf("heart-report: %s contours at phase %d: mean distance %.2f mm over %d of %d slices (largest Hausdorff %.2f mm)\n",
                     contour_kind_name(p.kind), p.phase + 1, p.mean_mm, p.slices_with_model, p.slices, p.max_hausdorff_mm);
       for (const auto& r : expert_volumes)
         std::printf("heart-report: LV cavity at phase %d: model %.1f ml, experts %.1f ml\n", r.phase + 1, r.model_ml, r.expert_ml);
     }
-    write_heart_report(a, dir, o);
+    write_heart_report(a, set.staging(), o);
+    set.commit();
 
     // 5. Summary.
     const LevelCurves* tw = a.level_curves(a.twist_surface);

@@ -38,6 +38,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
@@ -132,10 +133,12 @@ int main(int argc, char** argv) {
     }
     // Before anything is written: the model of --motion-of (X.h5 or X.xdmf) is an input.
     if (!motion_of.empty()) require_not_an_input(out / "series.h5", {motion_of});
-    create_output_folder(out);
+    // The outputs are one set (core/output_set.h): staged, renamed into place with truth.json
+    // (listing them) last.
+    OutputSet set(out, "truth.json");
 
     // 2. Images.
-    const fs::path labels_path = out / "labels.nii.gz", image_path = out / "image.nii.gz";
+    const fs::path labels_path = set.staged("labels.nii.gz"), image_path = set.staged("image.nii.gz");
     Stopwatch sw;
     if (is_static) {
       write_image(render_phantom_labels(ph, geom, time_ms), labels_path, how_made);
@@ -180,13 +183,12 @@ int main(int argc, char** argv) {
                                                     {"rv_blood", rp.rv_blood}}},
                                    {"noise", rp.snr > 0 ? (rp.rician ? "rician" : "gaussian") : "none"}}}};
     if (!no_surfaces) {
-      create_output_folder(out / "surfaces");
       PhantomMeshParams mp;
       mp.edge_mm = surface_edge;
       for (std::size_t k = 0; k < times.size(); ++k) {
         char prefix[32];
         std::snprintf(prefix, sizeof prefix, "frame_%03zu", k);
-        nlohmann::json files = write_phantom_surfaces(ph, times[k], out / "surfaces", prefix, mp);
+        nlohmann::json files = write_phantom_surfaces(ph, times[k], set.staged("surfaces/x").parent_path(), prefix, mp);
         for (auto& [name, f] : files.items()) f = "surfaces/" + f.get<std::string>();
         truth["frames"][k]["surfaces"] = files;
       }
@@ -196,8 +198,8 @@ int main(int argc, char** argv) {
       const Labels3 zones = render_phantom_atlas_zones(ph, geom);
       Image3<std::uint8_t> z8 = zones.like<std::uint8_t>(0);
       for (std::size_t n = 0; n < zones.size(); ++n) z8[n] = static_cast<std::uint8_t>(zones[n]);
-      write_image(z8, out / "atlas_zones.nii.gz", how_made);
-      write_vector_image(render_phantom_fibres(ph, geom, atlas_alpha_endo, atlas_alpha_epi), out / "atlas_fibres.nii.gz");
+      write_image(z8, set.staged("atlas_zones.nii.gz"), how_made);
+      write_vector_image(render_phantom_fibres(ph, geom, atlas_alpha_endo, atlas_alpha_epi), set.staged("atlas_fibres.nii.gz"));
       truth["atlas"] = atlas_zone_truth_json(zones);
       truth["atlas"].update({{"zones", "atlas_zones.nii.gz"},
                         {"fibres", "atlas_fibres.nii.gz"},
@@ -215,10 +217,11 @@ int main(int argc, char** argv) {
       series.displacement = phantom_displacements(ph, model.mesh.points, times);
       series.metadata = {{"source", "make-phantom exact motion"}, {"model", motion_of}, {"truth", "truth.json"},
                          {"made_by", tool.record()}};
-      write_time_series(series, out / "series.h5");
+      write_time_series(series, set.staged("series.h5"));
       truth["series"] = "series.h5";
     }
-    write_json_file(truth, out / "truth.json");
+    write_json_file(truth, set.staged("truth.json"));
+    set.commit();
     // 6. Summary.
     const auto& s = truth["summary"];
     std::cout << "make-phantom: " << (is_static ? "static" : std::to_string(times.size()) + " frames") << " "
@@ -226,8 +229,8 @@ int main(int argc, char** argv) {
               << spacing[0] << "x" << spacing[1] << "x" << spacing[2] << " mm; LV EDV "
               << s["lv_edv_ml"].get<double>() << " mL ESV " << s["lv_esv_ml"].get<double>() << " mL EF "
               << s["lv_ef"].get<double>() << "; RV EDV " << s["rv_edv_ml"].get<double>() << " mL EF "
-              << s["rv_ef"].get<double>() << "; wrote " << labels_path.string()
-              << (rp.modality == PhantomModality::labels ? "" : ", " + image_path.string()) << ", "
+              << s["rv_ef"].get<double>() << "; wrote " << (out / "labels.nii.gz").string()
+              << (rp.modality == PhantomModality::labels ? "" : ", " + (out / "image.nii.gz").string()) << ", "
               << (out / "truth.json").string() << (no_surfaces ? "" : ", surfaces/")
               << (atlas ? ", atlas_zones.nii.gz, atlas_fibres.nii.gz" : "") << " (render "
               << static_cast<int>(render_ms) << " ms)\n";

@@ -13,7 +13,8 @@
 //      label image (--lv-label, --rv-label) or from geometry, LV axes, AHA segments; with --atlas,
 //      atlas zones per tet (aligned by moments + ICP, majority vote of the voxels inside each
 //      tet); fibres from --atlas-fibres (a vector image) or else rule-based (LDRB)
-//   8. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json
+//   8. write DIR/NAME.h5 + NAME.xdmf (heart model), NAME.vtu, NAME_surface.vtp, NAME_quality.json as
+//      one set (core/output_set.h): staged, renamed into place, the quality JSON (listing them) last
 // Each stage's time is printed (info), then a one-line summary on stdout.
 //
 // Sample runs:
@@ -38,6 +39,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
 #include "io/report.h"
@@ -228,25 +230,26 @@ int main(int argc, char** argv) {
     }
     stage("anatomy", 6);
 
-    // 8. outputs
-    create_output_folder(dir);
+    // 8. outputs, as one set: staged, then renamed into place with the quality JSON last
+    OutputSet set(dir, qjson.filename().string());
     nlohmann::json quality = mr.to_json();
     model.metadata["source_image"] = in;
     model.metadata["tool"] = "mesh-from-image";
     model.metadata["made_by"] = record;
     model.metadata["meshing"] = quality;
-    write_heart_model(model, h5);
+    write_heart_model(model, set.staged(h5.filename()));
     VtkWriteOptions vo;
     vo.comment = record.dump();
-    write_vtu(vtu, mesh, {}, cell_data, vo);
+    write_vtu(set.staged(vtu.filename()), mesh, {}, cell_data, vo);
     SurfaceWriteOptions so;
     so.comment = vo.comment;
-    write_surface(surface, vtp, so);
+    write_surface(surface, set.staged(vtp.filename()), so);
     stage("write", 7);
     progress.finish();
     quality["times_ms"] = times;
     quality["made_by"] = record;
-    write_json_file(quality, qjson);
+    write_json_file(quality, set.staged(qjson.filename()));
+    set.commit();
     std::cout << "mesh-from-image: " << voxels << " voxels"
               << (mr.interpolated ? " (thick slices interpolated to " +
                                         std::to_string(mr.interpolation.output_slice_spacing_mm).substr(0, 5) + " mm)"

@@ -37,6 +37,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "image/cine.h"
 #include "image/image_io.h"
 #include "io/heart_model_io.h"
@@ -161,8 +162,9 @@ int main(int argc, char** argv) {
         ckpt, model.mesh);
     const SegmentationResult R = segment_sequence(in, seq.frames, seq.times_ms, p, seq_path, {}, checkpoint.segmentation());
 
-    // 4. Outputs.
-    create_output_folder(dir);
+    // 4. Outputs, as one set (core/output_set.h): staged, renamed into place with summary.json
+    // (listing them) last.
+    OutputSet set(dir, summary_json.filename().string());
     nlohmann::json summary = R.summary;
     summary["tool"] = "segment-sequence";
     summary["made_by"] = tool.record();
@@ -192,7 +194,7 @@ int main(int argc, char** argv) {
                              {"units", {{"time", "ms"}, {"displacement", "mm"}}},
                              {"source_frames", source_frames},
                              {"segmentation", R.summary}};
-      TimeSeriesWriter w(series_h5, model.mesh, meta);
+      TimeSeriesWriter w(set.staged(series_h5.filename()), model.mesh, meta);
       for (const auto& f : R.frames) {
         TimeStep st;
         st.time_ms = f.time_ms;
@@ -208,19 +210,19 @@ int main(int argc, char** argv) {
       const double row[] = {f.time_ms, f.lv_volume_ml, f.rv_volume_ml, f.mean_sigma_kPa, f.force_confidence, f.wall_ms};
       for (std::size_t c = 0; c < t.columns.size(); ++c) t.columns[c].push_back(row[c]);
     }
-    write_csv(t, csv);
+    write_csv(t, set.staged(csv.filename()));
     if (!no_surfaces) {
-      create_output_folder(dir / "surfaces");
       for (std::size_t k = 0; k < R.frames.size(); ++k)
         for (const auto& [name, tris] : model.surfaces) {
           if (tris.rows() == 0) continue;
           char stem[64];
           std::snprintf(stem, sizeof stem, "frame_%03zu_", k);
           write_surface(moved_surface(model.mesh.points, R.frames[k].displacement, tris),
-                        dir / "surfaces" / (stem + name + ".vtp"));
+                        set.staged(fs::path("surfaces") / (stem + name + ".vtp")));
         }
     }
-    write_json_file(summary, summary_json);
+    write_json_file(summary, set.staged(summary_json.filename()));
+    set.commit();
     checkpoint.finish();
     double vmax = 0, vmin = 1e300;
     for (const auto& f : R.frames) {

@@ -59,6 +59,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "core/scene_json.h"
 #include "ep/eikonal.h"
 #include "ep/monodomain.h"
@@ -110,6 +111,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     SimulationCheckpoint checkpoint(out_dir, simulation_inputs(model_path, scene_json), ckpt, mesh);
+    // The outputs are one set (core/output_set.h): written into a staging folder, renamed into
+    // place at the end with summary.json (listing them) last. The checkpoint stays outside it.
+    OutputSet set(out_dir, out_json.filename().string());
+    const std::filesystem::path staged_h5 = set.staged(out_h5.filename());
 
     // 3. What the scene builds on this model: parameters, stimuli, pathologies, calibration.
     const EpSetup setup = build_ep_setup(scene, mesh, model.surfaces, model.labels, model.fibres, model_path);
@@ -140,7 +145,7 @@ int main(int argc, char** argv) {
       }
       summary["wall_ms"] = R.wall_ms;
       if (!mechanics) {
-        writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+        writer = std::make_unique<TimeSeriesWriter>(staged_h5, out_mesh, meta);
         TimeStep st;
         st.time_ms = 0;
         st.point_fields["activation_time_ms"] = act;
@@ -167,7 +172,7 @@ int main(int argc, char** argv) {
         ep_frames = R.frames_u;
         ep_frame_times = R.frame_times_ms;
       } else {
-        writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+        writer = std::make_unique<TimeSeriesWriter>(staged_h5, out_mesh, meta);
       }
       for (std::size_t f = 0; !mechanics && f < R.frames_u.size(); ++f) {
         TimeStep st;
@@ -201,7 +206,7 @@ int main(int argc, char** argv) {
       heart.source = model_path;
       meta["units"]["displacement"] = "mm";
       meta["units"]["sigma_c_kPa"] = "kPa";
-      writer = std::make_unique<TimeSeriesWriter>(out_h5, out_mesh, meta);
+      writer = std::make_unique<TimeSeriesWriter>(staged_h5, out_mesh, meta);
       const bool with_u = !ep_frames.empty();
       const ApUnits units = setup.monodomain.units;
       auto frame = [&](const BeatFrame& f) {
@@ -256,8 +261,9 @@ int main(int argc, char** argv) {
     writer->set_static_field("activation_count", count);
     writer->set_metadata("summary", summary);
     writer->close();
-    if (mechanics) write_csv(cycle_table, out_csv);
-    write_json_file(summary, out_json);
+    if (mechanics) write_csv(cycle_table, set.staged(out_csv.filename()));
+    write_json_file(summary, set.staged(out_json.filename()));
+    set.commit();
     checkpoint.finish();
     std::cout << "simulate-heart: " << ep_model_name(scene.ep_model);
     if (scene.ep_model == EpModelKind::eikonal)

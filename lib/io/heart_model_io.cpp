@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/hdf5.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "io/xdmf.h"
 #include "tetmesh/vtu_io.h"
 
@@ -110,6 +111,10 @@ void write_heart_model(const HeartModel& model_in, const fs::path& h5path, const
     x.close();
     if (!x) throw InputError(xdmf.string(), "output", "cannot write the file");
   }
+  // The XDMF describes its HDF5 file (dimensions): the old one goes first, so a kill between the
+  // two renames leaves the new .h5 without an .xdmf, never beside the old run's.
+  std::error_code ec;
+  fs::remove(xdmf, ec);
   out.commit();
   xout.commit();
 }
@@ -158,7 +163,9 @@ HeartModel read_heart_model(const fs::path& path) {
   const fs::path h5path = hdf5_path_for(path);
   // libhdf5 can crash or loop on a damaged file: the same read runs in a checking child first.
   h5::check_in_child(h5path, [&] { (void)read_heart_model_h5(h5path); });
-  return read_heart_model_h5(h5path);
+  HeartModel model = read_heart_model_h5(h5path);
+  warn_if_not_in_its_set(h5path);  // a model of another run than the files beside it (core/output_set.h)
+  return model;
 }
 
 }  // namespace proheart

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/hdf5.h"
 #include "core/log.h"
+#include "core/output_set.h"
 #include "io/xdmf.h"
 #include "tetmesh/vtu_io.h"
 
@@ -189,6 +190,9 @@ void TimeSeriesWriter::close() {
     x.close();
     if (!x) throw InputError(s.xdmfpath.string(), "output", "cannot write the file");
   }
+  // The old XDMF first (it describes the old .h5): a kill between the renames leaves no stale pair.
+  std::error_code ec;
+  fs::remove(s.xdmfpath, ec);
   s.h5out.commit();
   s.xout.commit();
   s.closed = true;
@@ -297,6 +301,7 @@ TimeSeriesReader::TimeSeriesReader(const fs::path& path) {
   });
   impl_ = std::make_unique<Impl>(h5);
   open_series(*impl_);
+  warn_if_not_in_its_set(h5);  // a series of another run than the files beside it (core/output_set.h)
 }
 
 TimeSeriesReader::~TimeSeriesReader() = default;
