@@ -72,6 +72,7 @@ TEST(ResumeBeat, AKilledHeartbeatResumesToTheUninterruptedSeriesAndCycle) {
                                    "'))\nb = json.load(open('" + (run / "summary.json").string() + "'))\n" + R"(
 for s in (a, b):
     s.pop('wall_ms', None); s['mechanics'].pop('wall_ms', None); s.pop('made_by', None)
+    s.pop('output_set', None)  # the files' hashes: their metadata hold each run's command line
 print('same' if a == b else 'differ')
 )");
   EXPECT_EQ(py.output, "same\n");
