@@ -29,6 +29,13 @@ foreach(lib cholmod amd camd colamd ccolamd suitesparseconfig)
   target_link_libraries(proheart_cholmod INTERFACE ${SS_${lib}_LIBRARY})
 endforeach()
 
+# xxHash (XXH64 of the files an output set lists): linked by lib/core.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
+add_library(proheart_xxhash INTERFACE)
+target_include_directories(proheart_xxhash SYSTEM INTERFACE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(proheart_xxhash INTERFACE ${XXHASH_LIBRARY})
+
 add_library(proheart_hdf5 INTERFACE)
 target_include_directories(proheart_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(proheart_hdf5 INTERFACE ${HDF5_C_LIBRARIES})

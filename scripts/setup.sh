@@ -12,6 +12,7 @@ packages=(
   libgdcm-dev libgdcm-tools
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev googletest
+  libxxhash-dev  # XXH64 of the files an output set lists (lib/core/output_set.cpp)
   # the Python module (python/) and its tests (tests/python)
   python3-dev python3-pybind11 pybind11-dev python3-pytest
   # independent readers and peers used by tests and benchmarks

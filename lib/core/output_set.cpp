@@ -2,6 +2,7 @@
 
 #include <signal.h>
 #include <unistd.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -22,83 +24,9 @@
 namespace proheart {
 namespace fs = std::filesystem;
 
-// ---- XXH64 (Yann Collet's xxHash, 64-bit; the reference algorithm) -------------------------
+// ---- XXH64: Debian's libxxhash ---------------------------------------------------------------
 
 namespace {
-
-constexpr std::uint64_t P1 = 0x9E3779B185EBCA87ULL, P2 = 0xC2B2AE3D27D4EB4FULL, P3 = 0x165667B19E3779F9ULL,
-                        P4 = 0x85EBCA77C2B2AE63ULL, P5 = 0x27D4EB2F165667C5ULL;
-
-std::uint64_t rotl(std::uint64_t x, int r) { return (x << r) | (x >> (64 - r)); }
-std::uint64_t read64(const unsigned char* p) {
-  std::uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];  // little-endian, whatever the host
-  return v;
-}
-std::uint32_t read32(const unsigned char* p) {
-  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24;
-}
-std::uint64_t round64(std::uint64_t acc, std::uint64_t input) { return rotl(acc + input * P2, 31) * P1; }
-std::uint64_t merge64(std::uint64_t acc, std::uint64_t val) { return (acc ^ round64(0, val)) * P1 + P4; }
-
-/// Streaming XXH64: update() with any chunk sizes, digest() once.
-class Xxh64 {
- public:
-  explicit Xxh64(std::uint64_t seed = 0) : v_{seed + P1 + P2, seed + P2, seed, seed - P1}, seed_(seed) {}
-  void update(const unsigned char* p, std::size_t n) {
-    total_ += n;
-    if (fill_ + n < 32) {
-      std::memcpy(buf_ + fill_, p, n);
-      fill_ += n;
-      return;
-    }
-    if (fill_) {
-      const std::size_t take = 32 - fill_;
-      std::memcpy(buf_ + fill_, p, take);
-      stripe(buf_);
-      p += take;
-      n -= take;
-      fill_ = 0;
-    }
-    for (; n >= 32; p += 32, n -= 32) stripe(p);
-    std::memcpy(buf_, p, n);
-    fill_ = n;
-  }
-  std::uint64_t digest() const {
-    std::uint64_t h = total_ >= 32 ? merge64(merge64(merge64(merge64(rotl(v_[0], 1) + rotl(v_[1], 7) + rotl(v_[2], 12) +
-                                                                         rotl(v_[3], 18),
-                                                                     v_[0]),
-                                                             v_[1]),
-                                                     v_[2]),
-                                             v_[3])
-                                   : seed_ + P5;
-    h += total_;
-    const unsigned char* p = buf_;
-    std::size_t n = fill_;
-    for (; n >= 8; p += 8, n -= 8) h = rotl(h ^ round64(0, read64(p)), 27) * P1 + P4;
-    if (n >= 4) {
-      h = rotl(h ^ (std::uint64_t(read32(p)) * P1), 23) * P2 + P3;
-      p += 4;
-      n -= 4;
-    }
-    for (; n > 0; ++p, --n) h = rotl(h ^ (*p * P5), 11) * P1;
-    h ^= h >> 33;
-    h *= P2;
-    h ^= h >> 29;
-    h *= P3;
-    h ^= h >> 32;
-    return h;
-  }
-
- private:
-  void stripe(const unsigned char* p) {
-    for (int i = 0; i < 4; ++i) v_[i] = round64(v_[i], read64(p + 8 * i));
-  }
-  std::uint64_t v_[4];
-  std::uint64_t seed_, total_ = 0;
-  unsigned char buf_[32];
-  std::size_t fill_ = 0;
-};
 
 std::string hex16(std::uint64_t h) {
   char b[17];
@@ -108,23 +36,21 @@ std::string hex16(std::uint64_t h) {
 
 }  // namespace
 
-std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed) {
-  Xxh64 x(seed);
-  x.update(static_cast<const unsigned char*>(data), size);
-  return x.digest();
-}
+std::uint64_t xxh64(const void* data, std::size_t size, std::uint64_t seed) { return XXH64(data, size, seed); }
 
 std::string xxh64_file(const fs::path& file) {
   std::ifstream f(file, std::ios::binary);
   if (!f) throw InputError(file.string(), "output set", "cannot open the file to hash it");
-  Xxh64 x;
+  std::unique_ptr<XXH64_state_t, decltype(&XXH64_freeState)> state(XXH64_createState(), &XXH64_freeState);
+  PROHEART_ASSERT(state && XXH64_reset(state.get(), 0) == XXH_OK, "XXH64_createState / XXH64_reset failed");
   std::vector<char> buf(1 << 20);
   while (f) {
     f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    x.update(reinterpret_cast<const unsigned char*>(buf.data()), static_cast<std::size_t>(f.gcount()));
+    PROHEART_ASSERT(XXH64_update(state.get(), buf.data(), static_cast<std::size_t>(f.gcount())) == XXH_OK,
+                    "XXH64_update failed");
   }
   if (f.bad()) throw InputError(file.string(), "output set", "cannot read the file to hash it");
-  return hex16(x.digest());
+  return hex16(XXH64_digest(state.get()));
 }
 
 // ---- helpers -----------------------------------------------------------------------------
