@@ -3,11 +3,11 @@
 #include <signal.h>
 #include <unistd.h>
 
-#include <cerrno>
-
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
+#include <fstream>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -133,7 +133,7 @@ int remove_stale_temporaries(const fs::path& dir) {
     }
     const long pid = atomic_temp_pid(name);
     if (pid <= 0 || !it->is_regular_file(ec)) continue;
-    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // running (or not ours to ask)
+    if (!process_gone(pid)) continue;  // running (or not ours to ask)
     std::error_code rec;
     if (fs::remove(it->path(), rec)) {
       ++removed;
@@ -160,5 +160,18 @@ void check_output_folder(const fs::path& dir) {
     if (p == p.parent_path()) break;
   }
 }
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+  AtomicFile out(path);
+  {
+    std::ofstream f(out.temp_path(), std::ios::binary);
+    f << text;
+    f.close();
+    PROHEART_REQUIRE(f.good(), path.string(), "output", "write failed (disk full?)");
+  }
+  out.commit();
+}
+
+bool process_gone(long pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH; }
 
 }  // namespace proheart

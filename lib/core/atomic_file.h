@@ -27,6 +27,14 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+/// Writes `text` to `path` atomically (AtomicFile), the write checked: InputError (file `path`,
+/// field "output") when it fails (disk full).
+void write_text_file(const std::filesystem::path& path, const std::string& text);
+
+/// Whether process `pid` no longer exists (kill(pid, 0) fails with ESRCH): its temporaries are
+/// stale. False for a running process or one we may not signal.
+bool process_gone(long pid);
+
 /// Throws InputError (field "output") if `output` names the same file as any of `inputs`.
 /// A heart model or time series is a pair X.h5 + X.xdmf (writing either writes both, and
 /// readers given X.xdmf read X.h5), so X.h5, X.xdmf and X.xmf count as the same file here.

@@ -73,19 +73,6 @@ bool safe_relative(const std::string& name) {
   return name.back() != '/';
 }
 
-bool process_gone(long pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH; }
-
-void write_text_atomically(const fs::path& path, const std::string& text) {
-  AtomicFile out(path);
-  {
-    std::ofstream f(out.temp_path(), std::ios::binary);
-    f << text;
-    f.close();
-    PROHEART_REQUIRE(f.good(), path.string(), "output", "write failed");
-  }
-  out.commit();
-}
-
 nlohmann::json read_json(const fs::path& p, bool* ok) {
   *ok = false;
   std::error_code ec;
@@ -236,12 +223,12 @@ void OutputSet::commit() {
         if (safe_relative(n) && n != marker_ && !names.count(n)) remove.push_back(n);
       }
 
-  write_text_atomically(staged_marker, m.dump(2) + "\n");
+  write_text_file(staged_marker, m.dump(2) + "\n");
   // 2. The journal: from here on the commit goes forward, even after a kill.
   nlohmann::json names_json = nlohmann::json::array();
   for (const auto& f : files) names_json.push_back(f.name);
   const nlohmann::json journal = {{"format", kFormat}, {"marker", marker_}, {"files", names_json}, {"remove", remove}};
-  write_text_atomically(staging_ / kJournal, journal.dump(1) + "\n");
+  write_text_file(staging_ / kJournal, journal.dump(1) + "\n");
   journaled_ = true;
   // 3-4.
   apply_journal(dir_, staging_, journal, /*hook=*/true);

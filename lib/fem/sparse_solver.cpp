@@ -17,6 +17,10 @@ struct SparseSpdSolver::Impl {
 SparseSpdSolver::SparseSpdSolver(const SparseMatrix& A, Backend backend, const std::string& what)
     : impl_(std::make_unique<Impl>()), n_(A.rows()) {
   PROHEART_ASSERT(A.rows() == A.cols(), "square matrix expected");
+  // No unknowns (a Laplace problem whose nodes are all Dirichlet nodes on a very coarse mesh):
+  // nothing to factor. CHOLMOD refuses the empty matrix ("invalid xtype") and the solve then
+  // dereferenced a null factor (mesh-from-image died of SIGSEGV).
+  if (n_ == 0) return;
   if (backend != Backend::simplicial_ldlt) {
     auto c = std::make_unique<Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower>>();
     // Simplicial LL^T: refuses indefinite matrices, and for the sizes of proheart's meshes
@@ -44,6 +48,10 @@ SparseSpdSolver::~SparseSpdSolver() = default;
 
 void SparseSpdSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
   PROHEART_ASSERT(b.size() == n_, "right-hand side of size " << b.size() << ", expected " << n_);
+  if (n_ == 0) {
+    x.resize(0);
+    return;
+  }
   if (impl_->cholmod)
     x = impl_->cholmod->solve(b);
   else
@@ -58,6 +66,10 @@ Eigen::VectorXd SparseSpdSolver::solve(const Eigen::VectorXd& b) const {
 
 void SparseSpdSolver::solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const {
   PROHEART_ASSERT(B.rows() == n_, "right-hand sides of " << B.rows() << " rows, expected " << n_);
+  if (n_ == 0) {
+    X.resize(0, B.cols());
+    return;
+  }
   if (impl_->cholmod)
     X = impl_->cholmod->solve(B);
   else
@@ -65,6 +77,7 @@ void SparseSpdSolver::solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const 
 }
 
 std::string SparseSpdSolver::backend_name() const {
+  if (n_ == 0) return "none (no unknowns)";
   if (!impl_->cholmod) return "simplicial_ldlt";
   return impl_->supernodal ? "cholmod_supernodal" : "cholmod";
 }

@@ -26,17 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void write_text(const std::string& text, const fs::path& path) {
-  AtomicFile out(path);
-  {
-    std::ofstream f(out.temp_path(), std::ios::binary);
-    f << text;
-    f.close();
-    PROHEART_REQUIRE(f.good(), path.string(), "output", "write failed");
-  }
-  out.commit();
-}
-
 std::string fmt(double v, int decimals = 2) { return format_fixed(v, decimals); }
 
 std::vector<double> to_ml(const std::vector<double>& v) {
@@ -63,7 +52,7 @@ double interp(const std::vector<std::pair<double, double>>& zr, double z) {
 
 }  // namespace
 
-void write_json_file(const nlohmann::json& j, const fs::path& path) { write_text(j.dump(2) + "\n", path); }
+void write_json_file(const nlohmann::json& j, const fs::path& path) { write_text_file(path, j.dump(2) + "\n"); }
 
 void write_csv(const CsvTable& t, const fs::path& path) {
   PROHEART_REQUIRE(t.header.size() == t.columns.size(), path.string(), "csv",
@@ -87,7 +76,7 @@ void write_csv(const CsvTable& t, const fs::path& path) {
     }
     s << "\n";
   }
-  write_text(s.str(), path);
+  write_text_file(path, s.str());
 }
 
 void write_html_report(const HtmlReport& r, const fs::path& path) {
@@ -164,7 +153,7 @@ void write_html_report(const HtmlReport& r, const fs::path& path) {
     h << "</ul>\n";
   }
   h << "</body>\n</html>\n";
-  write_text(h.str(), path);
+  write_text_file(path, h.str());
 }
 
 TruthComparison compare_with_phantom_truth(const MotionAnalysis& a, const nlohmann::json& truth,

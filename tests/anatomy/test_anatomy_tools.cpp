@@ -124,6 +124,29 @@ np.savetxt(')" + table.string() + R"(', np.column_stack([p[t].mean(axis=1), z, f
   EXPECT_NE(r.output.find("stored atlas alignment"), std::string::npos) << r.output;
 }
 
+// A heart so coarse that a Laplace problem of the LDRB fibres has no interior unknown (every node
+// is on a tagged surface): mesh-from-image died of SIGSEGV in CHOLMOD; now the fibres are made.
+TEST(AnatomyTools, FibresOnAHeartWithoutInteriorNodes) {
+  const auto dir = test::temp_dir();
+  const auto r = test::mesh_phantom_ed(dir, "3 3 3", "--cell-size 12 --facet-size 10 --facet-distance 2 --decimate-faces 1000");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = test::run_python(R"(
+import h5py, numpy as np
+f = h5py.File(')" + (dir / "m" / "heart.h5").string() + R"(', 'r')
+fib = f['cells/fibres'][...]
+print(len(fib), bool(np.all(np.isfinite(fib))), float(np.abs(np.linalg.norm(fib, axis=1) - 1).max()))
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream in(py.output);
+  long n = 0;
+  std::string finite;
+  double worst = 1;
+  in >> n >> finite >> worst;
+  EXPECT_GT(n, 100);
+  EXPECT_EQ(finite, "True");
+  EXPECT_LT(worst, 1e-6);  // unit fibres
+}
+
 TEST(AnatomyTools, TaggedSurfacesHaveSimpleBoundaryLoopsOnACoarseMesh) {
   // At 2 mm voxels the LV endocardium's rim once came out pinched (two boundary edges leaving
   // one vertex), which heart-report refuses. h5py checks every surface of the model.

@@ -170,6 +170,47 @@ print(len(T), int(det.min() > 0), det.sum() / 6, len(x.cells_dict['tetra']), q['
   EXPECT_GT(rmin, 5.0);
 }
 
+// Issue 16: on this box label image (1 mm voxels, 80 x 80 x 16 mm), `--cell-size 1.5
+// --facet-size 1.5` together was reported to die of SIGFPE (exit 136) while either option alone
+// worked. The same command must make a valid mesh of the box: its volume is the voxels' (the
+// box's faces are planes, which the surface keeps exactly) and its quality the tool's bound.
+TEST(MeshFromImage, BoxWithSmallCellAndFacetSizesTogether) {
+  const auto dir = test::temp_dir();
+  const int m = 3;
+  Labels3 L(Vec3i(80 + 2 * m, 80 + 2 * m, 16 + 2 * m), Vec3(1, 1, 1), 0);
+  for (int k = m; k < 16 + m; ++k)
+    for (int j = m; j < 80 + m; ++j)
+      for (int i = m; i < 80 + m; ++i) L(i, j, k) = 1;
+  write_image(L, dir / "box.nii.gz");
+  const auto r = run_tool("mesh-from-image", q(dir / "box.nii.gz") + " --labels 1 --no-anatomy --cell-size 1.5 --facet-size 1.5 -o " +
+                                                 q(dir / "m"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto py = run_python(R"(
+import h5py, json, numpy as np
+f = h5py.File(')" + (dir / "m" / "heart.h5").string() + R"(', 'r')
+P = f['mesh/points'][...]; T = f['mesh/tets'][...]
+p = P[T]; det = np.einsum('ij,ij->i', p[:,1]-p[:,0], np.cross(p[:,2]-p[:,0], p[:,3]-p[:,0]))
+q = json.load(open(')" + (dir / "m" / "heart_quality.json").string() + R"('))
+e = np.linalg.norm(p[:, [0, 0, 0, 1, 1, 2]] - p[:, [1, 2, 3, 2, 3, 3]], axis=2)
+print(int(det.min() > 0), det.sum() / 6, q['quality']['min_dihedral_deg'], e.mean(), *(P.max(axis=0) - P.min(axis=0)))
+)");
+  ASSERT_EQ(py.status, 0) << py.output;
+  std::istringstream in(py.output);
+  int positive = 0;
+  double vol = 0, min_dihedral = 0, mean_edge = 0;
+  Vec3 extent;
+  in >> positive >> vol >> min_dihedral >> mean_edge >> extent.x() >> extent.y() >> extent.z();
+  EXPECT_EQ(positive, 1);
+  // The iso-surface between label and background runs on the voxels' faces: an 80 x 80 x 16 mm
+  // box, up to its rounded edges and corners.
+  EXPECT_NEAR(vol, 80.0 * 80 * 16, 0.01 * 80.0 * 80 * 16);
+  EXPECT_NEAR(extent.x(), 80.0, 0.5);
+  EXPECT_NEAR(extent.y(), 80.0, 0.5);
+  EXPECT_NEAR(extent.z(), 16.0, 0.5);
+  EXPECT_GE(min_dihedral, 10.0);
+  EXPECT_LT(mean_edge, 1.5 * 1.5);  // the 1.5 mm cells were honoured (the default 3 mm: ~3.9 mm edges)
+}
+
 TEST(MeshFromImage, DecimationNeverLeavesThinWallsIntersecting) {
   // A large phantom heart, tilted (from scripts/bench/bench_atlas.py's third case): decimated
   // to 8000 faces in one go, its 4.8 mm RV wall once came out self-intersecting and CGAL's
