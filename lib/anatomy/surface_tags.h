@@ -4,8 +4,12 @@
 // Each boundary triangle of the mesh (oriented outward from the myocardium) gets one tag. From
 // the label image the mesh came from, a triangle is endocardial when the cavity label lies just
 // outside it; otherwise it is epicardial, or basal when it faces the base direction at the base.
+// The cavities are open at the base: a triangle on an endocardium's basal rim whose ray leaves
+// through the opening looks again across the wall (its normal without the base direction); an
+// island of epicardium apart from the main one takes the tag of the triangles around it.
 // Every surface has simple boundary loops: where a surface's boundary would pass twice through
-// one vertex (a pinch, on coarse meshes), that vertex's triangles all take their majority tag.
+// one vertex (a pinch, on coarse meshes), the smallest wedge of triangles around that vertex that
+// splits a surface takes a neighbouring wedge's tag, base wedges last.
 
 #include <map>
 #include <string>
