@@ -26,6 +26,8 @@
 //     "calibration_mesh": "cable",      // or "slab": a box meshed as the models are (planar fronts
 //                                       // right on them; ep/cv_calibration.h says what it does to hearts)
 //     "linear_solver": "cg",            // cg (warm-started Jacobi CG) | cholmod (implicit schemes)
+//     "eikonal_curvature_mm2_per_ms": 0.44, // eikonal: curvature (eikonal-diffusion) correction,
+//                                       // 0 = plain eikonal (default: the model's continuum d0 / ms_per_unit)
 //     "d0": 1.2,                        // explicit d0 (mm^2 per model unit): no calibration
 //     "default_sites": true,            // Durrer-like LV/RV endocardial sites from lv_endo/rv_endo
 //     "stimuli": [{"name": "s", "center": [x,y,z], "radius_mm": 5, "onset_ms": 0,
@@ -136,8 +138,8 @@ int main(int argc, char** argv) {
     if (scene.ep_model == EpModelKind::none) {
       act.setConstant(-1);
     } else if (scene.ep_model == EpModelKind::eikonal) {
-      PROHEART_INFO("built: eikonal activation (fast marching, anisotropic), " << setup.stimuli.built.size()
-                                                                                << " sites/pathologies");
+      PROHEART_INFO("built: eikonal activation (fast marching, anisotropic; curvature correction d "
+                    << setup.eikonal.curvature_mm2_per_ms << " mm^2/ms), " << setup.stimuli.built.size() << " sites/pathologies");
       const auto R = eikonal_activation(mesh, setup.eikonal, model_path);
       for (Eigen::Index i = 0; i < act.size(); ++i) {
         act[i] = R.activation_ms[i];

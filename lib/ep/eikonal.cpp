@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <algorithm>
 #include <queue>
 
 #include "core/error.h"
@@ -82,6 +83,8 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
   PROHEART_REQUIRE(p.tet_scale.empty() || static_cast<Eigen::Index>(p.tet_scale.size()) == m, src,
                    "tet_scale", "expected " << m << " values");
   PROHEART_REQUIRE(!p.sources.empty(), src, "sources", "no activation source");
+  PROHEART_REQUIRE(std::isfinite(p.curvature_mm2_per_ms) && p.curvature_mm2_per_ms >= 0, src, "curvature_mm2_per_ms",
+                   "must be finite and >= 0, got " << p.curvature_mm2_per_ms);
   // Flat copies: tets (4 ints), points (3 doubles), per-tet metric M = V^-1 (ms^2/mm^2); a zero
   // scale marks a blocked tet (never used by the local solver).
   std::vector<int> tet(static_cast<std::size_t>(4 * m));
@@ -90,6 +93,7 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
     for (int c = 0; c < 3; ++c) pts[static_cast<std::size_t>(3 * i + c)] = mesh.points(i, c);
   std::vector<Metric> metric(static_cast<std::size_t>(m));
   std::vector<char> blocked(static_cast<std::size_t>(m), 0);
+  std::vector<Mat3> vel(static_cast<std::size_t>(m), Mat3::Zero());  // V (mm^2/ms^2)
   for (Eigen::Index t = 0; t < m; ++t) {
     for (int a = 0; a < 4; ++a) {
       const int v = mesh.tets(t, a);
@@ -104,9 +108,8 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
       continue;
     }
     const double c2 = p.cv_mm_per_ms * p.cv_mm_per_ms * s;
-    Mat3 Mt;
     if (p.fibres.rows() == 0) {
-      Mt = Mat3::Identity() / c2;
+      vel[t] = Mat3::Identity() * c2;
     } else {
       const Vec3 f = p.fibres.row(t).transpose();
       const double len = f.norm();
@@ -114,8 +117,12 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
                        "fibres[" + std::to_string(t) + "]",
                        "fibre of tet " << t << " must be a finite unit vector, |f| = " << len);
       const Mat3 ff = f * f.transpose() / f.squaredNorm();
-      Mt = (ff + (Mat3::Identity() - ff) / p.r) / c2;
+      vel[t] = (p.r * Mat3::Identity() + (1 - p.r) * ff) * c2;
     }
+  }
+  for (Eigen::Index t = 0; t < m; ++t) {
+    if (blocked[t]) continue;
+    const Mat3 Mt = vel[t].inverse();
     Metric& mt = metric[static_cast<std::size_t>(t)];
     mt.m[0] = Mt(0, 0), mt.m[1] = Mt(0, 1), mt.m[2] = Mt(0, 2), mt.m[3] = Mt(1, 1), mt.m[4] = Mt(1, 2),
     mt.m[5] = Mt(2, 2);
@@ -134,6 +141,7 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
         for (int a = 0; a < 4; ++a) adj[static_cast<std::size_t>(fill[tet[static_cast<std::size_t>(4 * t + a)]]++)] = static_cast<int>(t);
   }
 
+  EikonalResult R;
   std::vector<double> T(static_cast<std::size_t>(n), kInf);
   // Binary heap of (time, node) with lazy deletion: an improved node is pushed again and its
   // stale entries are skipped when popped.
@@ -144,63 +152,131 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
   for (std::size_t s = 0; s < p.sources.size(); ++s) {
     PROHEART_REQUIRE(std::isfinite(p.sources[s].time_ms), src, "sources[" + std::to_string(s) + "]",
                      "time must be finite");
-    for (int v : p.sources[s].nodes) {
+    for (int v : p.sources[s].nodes)
       PROHEART_REQUIRE(v >= 0 && v < n, src, "sources[" + std::to_string(s) + "]",
                        "node " << v << " outside [0, " << n << ")");
-      if (p.sources[s].time_ms < T[v]) {
-        T[v] = p.sources[s].time_ms;
-        heap.emplace(T[v], v);
-      }
-    }
   }
-  EikonalResult R;
   // Label-correcting fast marching: the anisotropic local solver is not causal (a node can be
   // improved after it was popped, through a face whose other vertices come later), so an
   // improved node goes back into the heap. Improvements below `tol` (ms) are not propagated:
   // without that threshold a node would be corrected again and again by round-off amounts.
   const double tol = 1e-9;
   long pops = 0;
-  while (!heap.empty()) {
-    const auto [tv, v] = heap.top();
-    heap.pop();
-    if (tv > T[v]) continue;  // stale entry
-    ++pops;
-    const double* pv = &pts[static_cast<std::size_t>(3 * v)];
-    for (int q = start[v]; q < start[v + 1]; ++q) {
-      const int t = adj[q];
-      const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
-      for (int a = 0; a < 4; ++a) {
-        const int x = tv4[a];
-        if (x == v) continue;
-        // The two vertices of the tet other than x and v, and whether they have a time.
-        int w[2], nw = 0;
-        for (int b = 0; b < 4; ++b)
-          if (tv4[b] != x && tv4[b] != v) w[nw++] = tv4[b];
-        const double* px = &pts[static_cast<std::size_t>(3 * x)];
-        LocalSolve L{metric[static_cast<std::size_t>(t)], {}, {}, {}};
-        for (int c = 0; c < 3; ++c) L.a[c] = px[c] - pv[c];
-        L.aa = L.M.dot(L.a, L.a);
-        const double T0 = T[v], T1 = T[w[0]], T2 = T[w[1]];
-        const bool k1 = T1 < kInf, k2 = T2 < kInf;
-        for (int c = 0; c < 3; ++c) {
-          L.e1[c] = pts[static_cast<std::size_t>(3 * w[0] + c)] - pv[c];
-          L.e2[c] = pts[static_cast<std::size_t>(3 * w[1] + c)] - pv[c];
+  auto march = [&](const std::vector<Metric>& metric) {
+    std::fill(T.begin(), T.end(), kInf);
+    for (const auto& so : p.sources)
+      for (int v : so.nodes)
+        if (so.time_ms < T[v]) {
+          T[v] = so.time_ms;
+          heap.emplace(T[v], v);
         }
-        double best = kInf;
-        ++R.updates;
-        if (k1 && k2) best = L.face(T0, T1, T2);
-        if (best == kInf) {
-          // The face's minimum (if any) is on its boundary: the edges through v, then v.
-          const double b1 = k1 ? L.edge(L.e1, T0, T1) : kInf;
-          const double b2 = k2 ? L.edge(L.e2, T0, T2) : kInf;
-          best = std::min(b1, b2);
-          if (best == kInf) best = L.vertex(T0);
-        }
-        if (best < T[x] - tol) {
-          T[x] = best;
-          heap.emplace(best, x);
+    while (!heap.empty()) {
+      const auto [tv, v] = heap.top();
+      heap.pop();
+      if (tv > T[v]) continue;  // stale entry
+      ++pops;
+      const double* pv = &pts[static_cast<std::size_t>(3 * v)];
+      for (int q = start[v]; q < start[v + 1]; ++q) {
+        const int t = adj[q];
+        const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+        for (int a = 0; a < 4; ++a) {
+          const int x = tv4[a];
+          if (x == v) continue;
+          // The two vertices of the tet other than x and v, and whether they have a time.
+          int w[2], nw = 0;
+          for (int b = 0; b < 4; ++b)
+            if (tv4[b] != x && tv4[b] != v) w[nw++] = tv4[b];
+          const double T0 = T[v], T1 = T[w[0]], T2 = T[w[1]];
+          // Every candidate is T(y) + |x - y|_M with y on the known part of the face, so at
+          // least the smallest known time there: x already at or below it cannot improve.
+          if (T[x] <= std::min(T0, std::min(T1, T2))) continue;
+          const double* px = &pts[static_cast<std::size_t>(3 * x)];
+          LocalSolve L{metric[static_cast<std::size_t>(t)], {}, {}, {}};
+          for (int c = 0; c < 3; ++c) L.a[c] = px[c] - pv[c];
+          L.aa = L.M.dot(L.a, L.a);
+          const bool k1 = T1 < kInf, k2 = T2 < kInf;
+          for (int c = 0; c < 3; ++c) {
+            L.e1[c] = pts[static_cast<std::size_t>(3 * w[0] + c)] - pv[c];
+            L.e2[c] = pts[static_cast<std::size_t>(3 * w[1] + c)] - pv[c];
+          }
+          double best = kInf;
+          ++R.updates;
+          if (k1 && k2) best = L.face(T0, T1, T2);
+          if (best == kInf) {
+            // The face's minimum (if any) is on its boundary: the edges through v, then v.
+            const double b1 = k1 ? L.edge(L.e1, T0, T1) : kInf;
+            const double b2 = k2 ? L.edge(L.e2, T0, T2) : kInf;
+            best = std::min(b1, b2);
+            if (best == kInf) best = L.vertex(T0);
+          }
+          if (best < T[x] - tol) {
+            T[x] = best;
+            heap.emplace(best, x);
+          }
         }
       }
+    }
+  };
+  march(metric);
+  if (p.curvature_mm2_per_ms > 0) {
+    // Eikonal-diffusion correction (see the header): per node L = div(D grad T) of the last map
+    // (P1, lumped mass, no-flux boundaries), per tet the speed divided by 1 + L (the mean of its
+    // vertices, clamped to [kMinFactor, kMaxFactor]), then march again.
+    constexpr double kMinFactor = 0.5, kMaxFactor = 3.0;
+    std::vector<double> vol(static_cast<std::size_t>(m), 0.0), mass(static_cast<std::size_t>(n), 0.0);
+    std::vector<Eigen::Matrix<double, 4, 3>> grad(static_cast<std::size_t>(m));
+    std::vector<Mat3> D(static_cast<std::size_t>(m));
+    std::vector<char> in_L(static_cast<std::size_t>(m), 0);
+    const double dc = p.curvature_mm2_per_ms / (p.cv_mm_per_ms * p.cv_mm_per_ms);
+    for (Eigen::Index t = 0; t < m; ++t) {
+      if (blocked[t]) continue;
+      const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+      Mat3 E;
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c) E(c, a) = pts[3 * tv4[a + 1] + c] - pts[3 * tv4[0] + c];
+      const double det = E.determinant();
+      if (!(std::abs(det) > 0)) continue;  // a flat tet carries no gradient: left out of L
+      in_L[t] = 1;
+      vol[t] = std::abs(det) / 6;
+      const Mat3 Ei = E.inverse();  // row a: gradient of barycentric a + 1
+      for (int a = 0; a < 3; ++a) grad[t].row(a + 1) = Ei.row(a);
+      grad[t].row(0) = -(Ei.row(0) + Ei.row(1) + Ei.row(2));
+      for (int a = 0; a < 4; ++a) mass[tv4[a]] += vol[t] / 4;
+      D[t] = vel[t] * dc;  // D = d V / cv^2: d along the fibre, the same anisotropy and scale as V
+    }
+    std::vector<Metric> scaled = metric;
+    std::vector<double> acc(static_cast<std::size_t>(n));
+    // A source's time is imposed (a stimulated region drives the tissue): no-flux does not hold
+    // there and its nodes carry no correction (L = 0), or a planar front leaving a stimulated
+    // face would bend where that face meets a wall.
+    std::vector<char> source(static_cast<std::size_t>(n), 0);
+    for (const auto& so : p.sources)
+      for (int v : so.nodes) source[static_cast<std::size_t>(v)] = 1;
+    {
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (Eigen::Index t = 0; t < m; ++t) {
+        if (!in_L[t]) continue;
+        const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+        Vec3 g = Vec3::Zero();
+        bool reached = true;
+        for (int a = 0; a < 4; ++a) {
+          reached = reached && T[tv4[a]] < kInf;
+          if (reached) g += grad[t].row(a).transpose() * T[tv4[a]];
+        }
+        if (!reached) continue;
+        const Vec3 q = D[t] * g;
+        for (int a = 0; a < 4; ++a) acc[tv4[a]] -= vol[t] * grad[t].row(a).dot(q);
+      }
+      for (Eigen::Index t = 0; t < m; ++t) {
+        if (!in_L[t]) continue;
+        const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+        double L = 0;
+        for (int a = 0; a < 4; ++a)
+          if (!source[tv4[a]]) L += acc[tv4[a]] / mass[tv4[a]] / 4;
+        const double phi = std::clamp(1.0 + L, kMinFactor, kMaxFactor);
+        for (int c = 0; c < 6; ++c) scaled[t].m[c] = metric[t].m[c] * phi * phi;
+      }
+      march(scaled);
     }
   }
   R.activation_ms.resize(static_cast<std::size_t>(n));

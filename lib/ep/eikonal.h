@@ -7,6 +7,23 @@
 // time decreases by more than 1e-9 ms. Nodes only reached through tets of zero speed stay
 // unreached (-1). Cost: O(#N log #N) heap work plus ~72 local solves per pop (the tets around
 // a node); no allocation in the loop.
+//
+// Eikonal-diffusion correction (curvature_mm2_per_ms = d > 0), after Colli Franzone & Guerri's
+// eikonal-diffusion equation:  sqrt(grad T^T V grad T) = 1 + div(D grad T),  D = d V / cv^2,
+// with no-flux boundaries (n . D grad T = 0, as the monodomain model's): a front slows where it
+// is convex (near small sites, c ~ cv - d kappa) and speeds up where it is concave. One
+// correction pass: the plain map, then per node L = div(D grad T) of that map (P1, lumped mass;
+// the boundary term left out, which is the no-flux condition; L = 0 on the sources, whose times
+// are imposed), each tet's speed divided by 1 + L (the mean of its vertices, clamped to
+// [0.5, 3]), marched again. It doubles the cost (one more march). A second pass is not offered:
+// the discrete L of a corrected map is noisy at the mesh scale and the fixed point diverges
+// (a point source on a structured 0.75 mm mesh: the delay goes negative after two passes).
+// Exact for planar fronts (L = 0 for linear T, walls included); for a point source the extra
+// delay 2 d / cv^2 ln(r2 / r1) within 10% (tests/ep/test_eikonal_curvature.cpp). On the sample
+// heart (35k tets, 3.9 mm) against the calibrated Aliev-Panfilov map, from the sites' onsets:
+// RMS 7.5 ms plain, 4.5 ms with the continuum d (0.44 mm^2/ms), 3.9 ms with the AP run's
+// calibrated d0 (0.86 mm^2/ms, the diffusivity it really has on that mesh), in 0.09 s
+// (scripts/bench/results/ep.md). The default (d = 0) is the plain eikonal.
 
 #include <string>
 #include <vector>
@@ -26,6 +43,9 @@ struct EikonalParams {
   Points fibres;              ///< #M by 3 unit fibres, or empty (isotropic, r ignored)
   std::vector<double> tet_scale;  ///< #M conductivity multipliers (speed scales as sqrt), or empty
   std::vector<EikonalSource> sources;
+  /// Eikonal-diffusion (curvature) correction d (mm^2/ms, >= 0; 0: the plain eikonal): the
+  /// along-fibre diffusivity of D = d (r I + (1 - r) f f^T) tet_scale (see above).
+  double curvature_mm2_per_ms = 0;
 };
 
 struct EikonalResult {

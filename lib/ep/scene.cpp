@@ -38,7 +38,8 @@ const std::set<std::string>& ep_scene_keys() {
   static const std::set<std::string> keys = {
       "ep_model", "scheme", "dt_ms",     "duration_ms",   "apd_ms",        "ms_per_unit",
       "cv_mm_per_ms", "cv_across_mm_per_ms", "r", "calibrate", "d0", "default_sites",
-      "stimuli",  "pathologies", "outputs", "linear_solver", "calibration_mesh"};
+      "stimuli",  "pathologies", "outputs", "linear_solver", "calibration_mesh",
+      "eikonal_curvature_mm2_per_ms"};
   return keys;
 }
 
@@ -153,6 +154,8 @@ EpScene parse_ep_scene(const json& j, const std::string& src, const std::set<std
   PROHEART_REQUIRE(!(s.d0_mm2_per_unit && j.contains("calibration_mesh")), src, "calibration_mesh",
                    "an explicit d0 is not calibrated: calibration_mesh needs the calibration");
   s.default_sites = scene_bool(j, "default_sites", true, src, "");
+  s.eikonal_curvature_mm2_per_ms =
+      scene_optional_number(j, "eikonal_curvature_mm2_per_ms", src, "", SceneRange::non_negative());
   const json& outputs = scene_object(j, "outputs", src, "");
   check_keys(outputs, {"save_interval_ms"}, src, "outputs");
   s.save_interval_ms = scene_number(outputs, "save_interval_ms", 5.0, src, "outputs", SceneRange::non_negative());
@@ -331,6 +334,11 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
     ep.fibres = fibres;
     ep.tet_scale = S.stimuli.tet_scale;
     for (const auto& s : S.stimuli.stimuli) ep.sources.push_back({s.nodes, s.onset_ms});
+    // The curvature correction's diffusivity: the scene's, else the continuum one of the
+    // Aliev-Panfilov model whose front runs at cv (d0 / ms_per_unit, mm^2/ms).
+    ep.curvature_mm2_per_ms = scene.eikonal_curvature_mm2_per_ms
+                                  ? *scene.eikonal_curvature_mm2_per_ms
+                                  : d0_for_front_speed(ap, cv, S.ms_per_unit) / S.ms_per_unit;
     return S;
   }
   MonodomainParams& mp = S.monodomain;
@@ -385,6 +393,9 @@ json ep_setup_summary(const EpSetup& S) {
   s["cv_target_mm_per_ms"] = S.cv_mm_per_ms;
   s["cv_across_target_mm_per_ms"] = S.cv_across_mm_per_ms;
   s["r"] = S.r;
+  if (S.ep_model == EpModelKind::eikonal) {
+    s["eikonal_curvature_mm2_per_ms"] = S.eikonal.curvature_mm2_per_ms;
+  }
   if (S.ep_model == EpModelKind::aliev_panfilov) {
     const auto& mp = S.monodomain;
     if (S.calibration) {

@@ -27,6 +27,10 @@
 //                                 ep/cv_calibration.h)                                     [cable]
 //   d0                   number   explicit d0, mm^2 per model time unit, > 0: no calibration [none]
 //   linear_solver        string   cg | cholmod (implicit schemes)                           [cg]
+//   eikonal_curvature_mm2_per_ms  number  eikonal: diffusivity d of the eikonal-diffusion
+//                                 (curvature) correction, mm^2/ms, >= 0; 0: the plain eikonal
+//                                 (ep/eikonal.h)  [the continuum d0 / ms_per_unit of the model
+//                                 for cv_mm_per_ms: 0.442 at 0.6 mm/ms, APD 300 ms]
 //   default_sites        bool     Durrer-like LV/RV endocardial sites from lv_endo/rv_endo [true]
 //   stimuli              array    extra stimuli, each an object:                            [[]]
 //     name               string   for messages and the built list                 ["stimuli[i]"]
@@ -120,6 +124,7 @@ struct EpScene {
   std::optional<double> d0_mm2_per_unit;    ///< explicit d0 (mm^2 per model time unit)
   EpLinearSolver linear_solver = EpLinearSolver::cg;
   bool default_sites = true;
+  std::optional<double> eikonal_curvature_mm2_per_ms;  ///< mm^2/ms; absent: the continuum d0 / ms_per_unit
   std::vector<EpSceneStimulus> stimuli;
   std::vector<EpScenePathology> pathologies;
   double save_interval_ms = 5;              ///< outputs.save_interval_ms (ms; 0: maps only)
@@ -178,7 +183,7 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh,
                        const Points& fibres, const std::string& model_source);
 
 /// The setup's part of a run summary: ep_model, built, ms_per_unit, cv_target_mm_per_ms,
-/// cv_across_target_mm_per_ms, r; aliev-panfilov also d0_mm2_per_unit, d0_mm2_per_ms, scheme,
+/// cv_across_target_mm_per_ms, r; eikonal also eikonal_curvature_mm2_per_ms; aliev-panfilov also d0_mm2_per_unit, d0_mm2_per_ms, scheme,
 /// dt_ms and calibration {mesh, h_mm, mesh_tets, mesh_mean_edge_mm, d0, r, d0_analytic, cv_along,
 /// cv_across, runs, wall_ms} when calibrated.
 nlohmann::json ep_setup_summary(const EpSetup& setup);

@@ -234,8 +234,12 @@ int main(int argc, char** argv) {
   // from the reference's activation times of the stimulated nodes (removes the stimulus
   // latency); (c) as (b) with both velocities scaled by the factor that fits the AP map best
   // (golden-section search on the RMS): what is left is not a velocity error.
+  // curv: the eikonal-diffusion (curvature) correction's d (mm^2/ms; 0: the plain eikonal).
+  double curv = 0;
+  const double curv_continuum = d0_for_front_speed(base.model, cv_along, base.units.ms_per_unit) / base.units.ms_per_unit;
   auto eik = [&](double sa, double sx, bool from_ap, EikonalResult* res) {
     EikonalParams ep;
+    ep.curvature_mm2_per_ms = curv;
     ep.cv_mm_per_ms = sa * cal.cv_along;
     ep.r = (sx * cal.cv_across / ep.cv_mm_per_ms) * (sx * cal.cv_across / ep.cv_mm_per_ms);
     ep.fibres = model.fibres;
@@ -251,15 +255,15 @@ int main(int argc, char** argv) {
     return rms_difference_ms(res->activation_ms, ref.r.activation_ms);
   };
   md << "\nThe same rows: `ep.csv`; wall time against error: `ep.png`.\n";
-  md << "\n| eikonal (fast marching) | velocities along / across (mm/ms) | sources | time (s) | RMS act. error (ms) | "
-        "max act. error (ms) | heap pops / nodes |\n|---|---|---|---|---|---|---|\n";
+  md << "\n| eikonal (fast marching) | velocities along / across (mm/ms) | curvature d (mm^2/ms) | sources | time (s) | "
+        "RMS act. error (ms) | max act. error (ms) | heap pops / nodes |\n|---|---|---|---|---|---|---|---|\n";
   auto eik_line = [&](const char* what, double sa, double sx, bool from_ap) {
     EikonalResult e;
     Stopwatch w;
     const double rms = eik(sa, sx, from_ap, &e);
     const double t = w.elapsed_ms();
-    std::snprintf(line, sizeof line, "| %s | %.3f / %.3f | %s | %.3f | %.3f | %.3f | %.2f |\n", what, sa * cal.cv_along,
-                  sx * cal.cv_across, from_ap ? "AP activation of the site nodes" : "site onsets", t / 1000, rms,
+    std::snprintf(line, sizeof line, "| %s | %.3f / %.3f | %.3f | %s | %.3f | %.3f | %.3f | %.2f |\n", what,
+                  sa * cal.cv_along, sx * cal.cv_across, curv, from_ap ? "AP activation of the site nodes" : "site onsets", t / 1000, rms,
                   max_abs_difference(e.activation_ms, ref.r.activation_ms),
                   static_cast<double>(e.pops) / static_cast<double>(n));
     md << line;
@@ -270,7 +274,8 @@ int main(int argc, char** argv) {
   // Velocities the AP model shows on this mesh: the along and across scales that fit its map
   // best (coordinate-wise golden-section searches on the RMS).
   double sa = 1.0, sx = 1.0;
-  {
+  auto fit = [&] {
+    sa = sx = 1.0;
     EikonalResult tmp;
     auto golden = [&](bool along) {
       double a = 0.6, b = 1.6;
@@ -287,8 +292,25 @@ int main(int argc, char** argv) {
       sa = golden(true);
       sx = golden(false);
     }
-  }
+  };
+  fit();
   eik_line("fitted to the AP map", sa, sx, true);
+  // The eikonal-diffusion correction (ep/eikonal.h) with the continuum d of the AP model (what
+  // the scene's eikonal_curvature_mm2_per_ms defaults to): from the sites' onsets as
+  // simulate-heart runs it, from the AP times of the site nodes, then with velocities fitted again.
+  const double fitted_sa = sa, fitted_sx = sx;
+  curv = curv_continuum;
+  eik_line("cable velocities, curvature correction", 1.0, 1.0, false);
+  eik_line("cable velocities, curvature correction", 1.0, 1.0, true);
+  fit();
+  eik_line("fitted to the AP map, curvature correction", sa, sx, true);
+  // With the diffusivity the calibrated AP run has on this mesh (its d0, not the continuum one).
+  curv = cal.d0 / base.units.ms_per_unit;
+  eik_line("cable velocities, curvature d of the calibrated AP run", 1.0, 1.0, false);
+  fit();
+  eik_line("fitted to the AP map, curvature d of the calibrated AP run", sa, sx, true);
+  curv = 0;
+  sa = fitted_sa, sx = fitted_sx;
   {
     // Where the fitted eikonal's residual lies: by thirds of the reference activation time.
     EikonalResult e;
@@ -312,8 +334,11 @@ int main(int argc, char** argv) {
       md << line;
     }
     md << ". It does not grow with the activation time, so it is not a velocity error but a local one: what the "
-          "eikonal does not model (the AP front's finite width and its slowing where it is curved, near the small "
-          "sites, on tets of ~4 mm) and the eikonal's own first-order error on such tets.\n";
+          "plain eikonal does not model (the AP front's slowing where it is curved, near the small sites, on tets of "
+          "~4 mm) and the eikonal's own first-order error on such tets. The curvature rows model the first (one "
+          "eikonal-diffusion pass, ep/eikonal.h; the scene's eikonal_curvature_mm2_per_ms, default the continuum d): "
+          "40% of the RMS goes with the continuum d, 48% with the AP run's own d0 (0.09-0.13 s: two marches). The goal of 2 ms RMS is not met: "
+          "what is left is at the mesh scale.\n";
   }
   // The seed's configuration: RK4 at 5e-4 model units, timed over 10 ms and extrapolated.
   {
