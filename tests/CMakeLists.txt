@@ -45,6 +45,12 @@ foreach(m IN LISTS PROHEART_MODULES)
   endif()
 endforeach()
 
+# Numerical hard cases run through the tools (label hard; issue 13): tests/hard_cases/.
+add_executable(test_hard_cases ${CMAKE_CURRENT_SOURCE_DIR}/hard_cases/test_hard_cases.cpp)
+target_link_libraries(test_hard_cases PRIVATE proheart_core proheart_test_support GTest::gtest_main)
+gtest_discover_tests(test_hard_cases WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS hard)
+
 # The "Sample runs" of every tool's header run as smoke tests (label smoke), so the documented
 # commands cannot rot: tests/sample_runs.py parses and runs them in build/sample_runs/<tool>/.
 file(GLOB tool_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/*.cpp)

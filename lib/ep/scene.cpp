@@ -286,6 +286,27 @@ CvCalibrationResult calibrate_for_stable_step(const CvCalibrationParams& cp, con
   try {
     return attempt(scene.dt_ms);
   } catch (const InputError& e) {
+    if (e.field() == "target_cv" || e.field() == "target_cv_across") {
+      // No conductivity reaches the target velocity. With a long step the cause can be the step
+      // itself (the reaction's upstroke is not resolved: Strang at 8 ms on a 5 mm heart), not
+      // the mesh: if a shorter step calibrates, that is the advice; otherwise the mesh's error stands.
+      for (double dt = std::floor(scene.dt_ms * 500) / 1000; dt >= 0.05; dt = std::floor(dt * 500) / 1000) {
+        std::optional<CvCalibrationResult> cal;
+        try {
+          cal = attempt(dt);
+        } catch (const InputError&) {
+          continue;
+        }
+        std::ostringstream msg;
+        msg << "at a step of " << scene.dt_ms << " ms no conductivity gives the target velocities ("
+            << cp.target_cv_mm_per_ms << " / " << cp.target_cv_across_mm_per_ms
+            << " mm/ms) on this mesh: the step is too long for the action potential's upstroke; dt_ms = " << dt
+            << " works (calibrated on this mesh: d0 " << cal->d0 << "), and steps up to 0.5 ms keep the activation"
+            << " and APD errors under 0.3 ms (scripts/bench/results/ep.md)";
+        throw InputError(scene.source, "dt_ms", msg.str());
+      }
+      throw;
+    }
     if (e.field() != "dt_ms") throw;
     PROHEART_INFO("dt " << scene.dt_ms << " ms is above the explicit bound: searching for a step that works");
     for (double step = 0.8 * scene.dt_ms; step >= 1e-3 * scene.dt_ms; step *= 0.8) {
@@ -350,6 +371,13 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
   mp.conductivity.r = scene.r;
   mp.conductivity.fibres = fibres;
   mp.conductivity.tet_scale = S.stimuli.tet_scale;
+  // Measured on the sample heart (scripts/bench/results/ep.md): Strang at 2 ms is 1.4 ms RMS
+  // off in activation and 10 ms in APD; longer steps are worse, and past ~7 ms the front
+  // cannot be calibrated at all (then calibrate_for_stable_step says which step works).
+  if (scene.dt_ms > 2.0)
+    PROHEART_WARN(scene.source << ": dt_ms " << scene.dt_ms << " ms is a long step for the action potential: at 2 ms"
+                               << " the activation times are off by 1.4 ms RMS and the APD by 10 ms on a 35k-tet heart,"
+                               << " more beyond; 0.5 ms keeps both under 0.3 ms");
   if (scene.d0_mm2_per_unit) {
     mp.conductivity.d0 = *scene.d0_mm2_per_unit;
     S.stimuli.built.push_back("d0 from the scene");
