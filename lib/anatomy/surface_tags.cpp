@@ -121,10 +121,14 @@ std::vector<Wedge> wedges_of(const std::vector<Eigen::Index>& order, const std::
 }
 
 // The epicardium is one connected surface: an island of epicardial triangles apart from the
-// largest (a rim triangle between an endocardium and the basal cap, whose ray left through the
-// cavity's opening and which faces the base too steeply to look across the wall, and its
-// neighbours) takes the tag most of its boundary edges share with the triangles around it.
-void absorb_epi_islands(const Triangles& B, std::vector<int>& tag) {
+// largest at the base (a rim triangle between an endocardium and the basal cap, whose ray left
+// through the cavity's opening and which faces the base too steeply to look across the wall,
+// and its neighbours; all its triangles within `reach` mm below the base level) takes the tag
+// most of its boundary edges share with the triangles around it. Islands away from the base are
+// left: on a wall one tet thick (the RV free wall at 3 mm voxels) an epicardial patch among
+// rv_endo triangles is epicardium, and giving it the cavity's pressure inverted tets in a beat.
+void absorb_epi_islands(const Triangles& B, const FaceFrames& fr, std::vector<int>& tag, const BaseFrame& base,
+                        double reach) {
   const Eigen::Index nt = B.rows();
   std::map<std::pair<int, int>, std::vector<Eigen::Index>> edge_tris;
   for (Eigen::Index t = 0; t < nt; ++t)
@@ -159,6 +163,9 @@ void absorb_epi_islands(const Triangles& B, std::vector<int>& tag) {
       members.begin());
   for (std::size_t c = 0; c < members.size(); ++c) {
     if (c == largest) continue;
+    if (std::any_of(members[c].begin(), members[c].end(),
+                    [&](Eigen::Index t) { return base.height(fr.centroid[t]) < -reach; }))
+      continue;
     std::map<int, int> around;
     for (Eigen::Index t : members[c])
       for (Eigen::Index u : nbr[static_cast<std::size_t>(t)])
@@ -306,7 +313,7 @@ SurfaceMap tag_surfaces_from_labels(const TetMesh& mesh, const Labels3& labels, 
     Vec3 unused;
     tag[t] = look(from, across.normalized(), unused);
   }
-  absorb_epi_islands(B, tag);
+  absorb_epi_islands(B, fr, tag, base, band + 2 * vmax);
   remove_pinches(mesh.points, B, tag);
   return collect(B, tag);
 }

@@ -30,7 +30,11 @@ std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 TEST(ResumeBeat, AKilledHeartbeatResumesToTheUninterruptedSeriesAndCycle) {
   const fs::path model = test::resume_heart();
   const fs::path d = test::temp_dir();
-  std::ofstream(d / "beat.json") << R"({"ep_model": "eikonal", "mechanics": "active", "outputs": {"save_interval_ms": 10}})";
+  // dt 1 ms: at the default 2 ms this 3 mm heart (an RV free wall one tet thick) is at the edge
+  // of the step's accuracy, and whether a beat inverts tets there turns on a few boundary
+  // triangles' tags (README, "Mechanics"); at 1 ms its EF is the same on either tagging.
+  std::ofstream(d / "beat.json")
+      << R"({"ep_model": "eikonal", "mechanics": {"model": "active", "dt_ms": 1}, "outputs": {"save_interval_ms": 10}})";
 
   auto r = test::run_tool("simulate-heart", q(model) + " --scene " + q(d / "beat.json") + " --out " + q(d / "whole") + " -q");
   ASSERT_EQ(r.status, 0) << r.output;
