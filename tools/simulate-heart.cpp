@@ -26,8 +26,8 @@
 //     "calibration_mesh": "cable",      // or "slab": a box meshed as the models are (planar fronts
 //                                       // right on them; ep/cv_calibration.h says what it does to hearts)
 //     "linear_solver": "cg",            // cg (warm-started Jacobi CG) | cholmod (implicit schemes)
-//     "eikonal_curvature_mm2_per_ms": 0.44, // eikonal: curvature (eikonal-diffusion) correction,
-//                                       // 0 = plain eikonal (default: the model's continuum d0 / ms_per_unit)
+//     "eikonal_curvature_mm2_per_ms": 0.44, // eikonal: curvature (eikonal-diffusion) correction
+//                                       // (0.44: the AP front's continuum value at 0.6 mm/ms); 0 = plain [0]
 //     "d0": 1.2,                        // explicit d0 (mm^2 per model unit): no calibration
 //     "default_sites": true,            // Durrer-like LV/RV endocardial sites from lv_endo/rv_endo
 //     "stimuli": [{"name": "s", "center": [x,y,z], "radius_mm": 5, "onset_ms": 0,

@@ -355,11 +355,10 @@ EpSetup build_ep_setup(const EpScene& scene, const TetMesh& mesh, const std::map
     ep.fibres = fibres;
     ep.tet_scale = S.stimuli.tet_scale;
     for (const auto& s : S.stimuli.stimuli) ep.sources.push_back({s.nodes, s.onset_ms});
-    // The curvature correction's diffusivity: the scene's, else the continuum one of the
-    // Aliev-Panfilov model whose front runs at cv (d0 / ms_per_unit, mm^2/ms).
-    ep.curvature_mm2_per_ms = scene.eikonal_curvature_mm2_per_ms
-                                  ? *scene.eikonal_curvature_mm2_per_ms
-                                  : d0_for_front_speed(ap, cv, S.ms_per_unit) / S.ms_per_unit;
+    // The curvature correction: off unless the scene asks for it. It is 40 % closer to the
+    // Aliev-Panfilov map on the sample heart (scripts/bench/results/ep.md), but the heartbeat's
+    // and the segmentation's figures (which use the eikonal) were measured without it.
+    ep.curvature_mm2_per_ms = scene.eikonal_curvature_mm2_per_ms.value_or(0.0);
     return S;
   }
   MonodomainParams& mp = S.monodomain;

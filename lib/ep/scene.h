@@ -29,8 +29,8 @@
 //   linear_solver        string   cg | cholmod (implicit schemes)                           [cg]
 //   eikonal_curvature_mm2_per_ms  number  eikonal: diffusivity d of the eikonal-diffusion
 //                                 (curvature) correction, mm^2/ms, >= 0; 0: the plain eikonal
-//                                 (ep/eikonal.h)  [the continuum d0 / ms_per_unit of the model
-//                                 for cv_mm_per_ms: 0.442 at 0.6 mm/ms, APD 300 ms]
+//                                 (ep/eikonal.h; the continuum value of the Aliev-Panfilov front
+//                                 is 0.442 at 0.6 mm/ms, APD 300 ms, and scales as cv^2)    [0]
 //   default_sites        bool     Durrer-like LV/RV endocardial sites from lv_endo/rv_endo [true]
 //   stimuli              array    extra stimuli, each an object:                            [[]]
 //     name               string   for messages and the built list                 ["stimuli[i]"]
@@ -124,7 +124,7 @@ struct EpScene {
   std::optional<double> d0_mm2_per_unit;    ///< explicit d0 (mm^2 per model time unit)
   EpLinearSolver linear_solver = EpLinearSolver::cg;
   bool default_sites = true;
-  std::optional<double> eikonal_curvature_mm2_per_ms;  ///< mm^2/ms; absent: the continuum d0 / ms_per_unit
+  std::optional<double> eikonal_curvature_mm2_per_ms;  ///< mm^2/ms; absent: 0 (the plain eikonal)
   std::vector<EpSceneStimulus> stimuli;
   std::vector<EpScenePathology> pathologies;
   double save_interval_ms = 5;              ///< outputs.save_interval_ms (ms; 0: maps only)

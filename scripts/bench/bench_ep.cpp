@@ -295,8 +295,8 @@ int main(int argc, char** argv) {
   };
   fit();
   eik_line("fitted to the AP map", sa, sx, true);
-  // The eikonal-diffusion correction (ep/eikonal.h) with the continuum d of the AP model (what
-  // the scene's eikonal_curvature_mm2_per_ms defaults to): from the sites' onsets as
+  // The eikonal-diffusion correction (ep/eikonal.h) with the continuum d of the AP model (the
+  // scene's "eikonal_curvature_mm2_per_ms": 0.442): from the sites' onsets as
   // simulate-heart runs it, from the AP times of the site nodes, then with velocities fitted again.
   const double fitted_sa = sa, fitted_sx = sx;
   curv = curv_continuum;
@@ -336,7 +336,7 @@ int main(int argc, char** argv) {
     md << ". It does not grow with the activation time, so it is not a velocity error but a local one: what the "
           "plain eikonal does not model (the AP front's slowing where it is curved, near the small sites, on tets of "
           "~4 mm) and the eikonal's own first-order error on such tets. The curvature rows model the first (one "
-          "eikonal-diffusion pass, ep/eikonal.h; the scene's eikonal_curvature_mm2_per_ms, default the continuum d): "
+          "eikonal-diffusion pass, ep/eikonal.h; the scene's eikonal_curvature_mm2_per_ms, off by default): "
           "40% of the RMS goes with the continuum d, 48% with the AP run's own d0 (0.09-0.13 s: two marches). The goal of 2 ms RMS is not met: "
           "what is left is at the mesh scale.\n";
   }

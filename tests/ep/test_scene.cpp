@@ -387,17 +387,12 @@ TEST(EpSceneBuild, EikonalParameters) {
   EXPECT_EQ(sum["cv_across_target_mm_per_ms"].get<double>(), 0.2);
   EXPECT_EQ(sum["built"].size(), 6u);
   EXPECT_FALSE(sum.contains("d0_mm2_per_unit"));
-  // The curvature correction's default d: the continuum diffusivity of the Aliev-Panfilov front
-  // at cv, from its analytic speed c = sqrt(k d0 / 2) (1 - 2a) in model units (mm, model time):
-  // d0 = 2 (cv ms_per_unit)^2 / (k (1 - 2a)^2), d = d0 / ms_per_unit.
-  const AlievPanfilovParams ap;
-  const double u = S.ms_per_unit;
-  const double d_expected = 2 * (0.8 * u) * (0.8 * u) / (ap.k * (1 - 2 * ap.a) * (1 - 2 * ap.a)) / u;
-  EXPECT_NEAR(S.eikonal.curvature_mm2_per_ms, d_expected, 1e-3 * d_expected);
-  EXPECT_DOUBLE_EQ(sum["eikonal_curvature_mm2_per_ms"].get<double>(), S.eikonal.curvature_mm2_per_ms);
-  const EpSetup plain = build_ep_setup(scene_of(R"({"ep_model": "eikonal", "eikonal_curvature_mm2_per_ms": 0})"),
-                                       M.v.mesh, M.v.surfaces, M.labels, M.fibres, "heart.h5");
-  EXPECT_EQ(plain.eikonal.curvature_mm2_per_ms, 0.0);
+  // The curvature correction is off unless asked for; asked for, the scene's d is used as is.
+  EXPECT_EQ(S.eikonal.curvature_mm2_per_ms, 0.0);
+  EXPECT_EQ(sum["eikonal_curvature_mm2_per_ms"].get<double>(), 0.0);
+  const EpSetup curved = build_ep_setup(scene_of(R"({"ep_model": "eikonal", "eikonal_curvature_mm2_per_ms": 0.44})"),
+                                        M.v.mesh, M.v.surfaces, M.labels, M.fibres, "heart.h5");
+  EXPECT_EQ(curved.eikonal.curvature_mm2_per_ms, 0.44);
 }
 
 TEST(EpSceneBuild, AlievPanfilovParameters) {

@@ -275,11 +275,10 @@ TEST(SimulateHeart, EctopicFocusAndAblationLesion) {
   };
   const double cv = 0.6, onset = 10, focus_r = 6;
   const Vec3 focus(-25, 0, 40);          // LV free wall, theta = 180 deg, mid-wall
-  // The plain eikonal (no curvature correction): its map is a minimum over paths, so an extra
-  // source can only make nodes earlier and a lesion only later, exactly. The corrected map
-  // (ep/eikonal.h) speeds fronts up where they are concave, as around a lesion, by a few
-  // hundredths of a ms.
-  const std::string eik = R"("ep_model": "eikonal", "cv_mm_per_ms": 0.6, "r": 0.25, "eikonal_curvature_mm2_per_ms": 0)";
+  // The plain eikonal (the default, no curvature correction): its map is a minimum over paths,
+  // so an extra source can only make nodes earlier and a lesion only later, exactly (the
+  // corrected map, ep/eikonal.h, speeds fronts up where they are concave, as around a lesion).
+  const std::string eik = R"("ep_model": "eikonal", "cv_mm_per_ms": 0.6, "r": 0.25)";
   const std::string focus_json = R"({"type": "ectopic", "center": [-25, 0, 40], "radius_mm": 6, "onset_ms": 10})";
   const std::string lesion_json = R"({"type": "ablation", "center": [0, 25, 30], "radius_mm": 10})";
 
