@@ -307,6 +307,7 @@ SurfaceMap tag_surfaces_from_labels(const TetMesh& mesh, const Labels3& labels, 
   for (Eigen::Index t = 0; t < B.rows(); ++t) {
     if (tag[t] != kEpi || base.height(met[t]) < -band || fr.normal[t].dot(base.dir) > cos_base) continue;
     const Vec3 across = fr.normal[t] - fr.normal[t].dot(base.dir) * base.dir;
+    if (across.norm() < 1e-3) continue;  // facing straight toward the apex: no across direction
     // From at least one voxel below the base's level: a cut across the voxel grid leaves the
     // cavity's top voxels up to a voxel below it.
     const Vec3 from = fr.centroid[t] - std::max(0.0, base.height(fr.centroid[t]) + vmax) * base.dir;
