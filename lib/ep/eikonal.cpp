@@ -252,32 +252,29 @@ EikonalResult eikonal_activation(const TetMesh& mesh, const EikonalParams& p, co
     std::vector<char> source(static_cast<std::size_t>(n), 0);
     for (const auto& so : p.sources)
       for (int v : so.nodes) source[static_cast<std::size_t>(v)] = 1;
-    {
-      std::fill(acc.begin(), acc.end(), 0.0);
-      for (Eigen::Index t = 0; t < m; ++t) {
-        if (!in_L[t]) continue;
-        const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
-        Vec3 g = Vec3::Zero();
-        bool reached = true;
-        for (int a = 0; a < 4; ++a) {
-          reached = reached && T[tv4[a]] < kInf;
-          if (reached) g += grad[t].row(a).transpose() * T[tv4[a]];
-        }
-        if (!reached) continue;
-        const Vec3 q = D[t] * g;
-        for (int a = 0; a < 4; ++a) acc[tv4[a]] -= vol[t] * grad[t].row(a).dot(q);
+    for (Eigen::Index t = 0; t < m; ++t) {
+      if (!in_L[t]) continue;
+      const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+      Vec3 g = Vec3::Zero();
+      bool reached = true;
+      for (int a = 0; a < 4; ++a) {
+        reached = reached && T[tv4[a]] < kInf;
+        if (reached) g += grad[t].row(a).transpose() * T[tv4[a]];
       }
-      for (Eigen::Index t = 0; t < m; ++t) {
-        if (!in_L[t]) continue;
-        const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
-        double L = 0;
-        for (int a = 0; a < 4; ++a)
-          if (!source[tv4[a]]) L += acc[tv4[a]] / mass[tv4[a]] / 4;
-        const double phi = std::clamp(1.0 + L, kMinFactor, kMaxFactor);
-        for (int c = 0; c < 6; ++c) scaled[t].m[c] = metric[t].m[c] * phi * phi;
-      }
-      march(scaled);
+      if (!reached) continue;
+      const Vec3 q = D[t] * g;
+      for (int a = 0; a < 4; ++a) acc[tv4[a]] -= vol[t] * grad[t].row(a).dot(q);
     }
+    for (Eigen::Index t = 0; t < m; ++t) {
+      if (!in_L[t]) continue;
+      const int* tv4 = &tet[static_cast<std::size_t>(4 * t)];
+      double L = 0;
+      for (int a = 0; a < 4; ++a)
+        if (!source[tv4[a]]) L += acc[tv4[a]] / mass[tv4[a]] / 4;
+      const double phi = std::clamp(1.0 + L, kMinFactor, kMaxFactor);
+      for (int c = 0; c < 6; ++c) scaled[t].m[c] = metric[t].m[c] * phi * phi;
+    }
+    march(scaled);
   }
   R.activation_ms.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) R.activation_ms[i] = std::isfinite(T[i]) ? T[i] : -1.0;

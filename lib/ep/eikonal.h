@@ -19,10 +19,11 @@
 // the discrete L of a corrected map is noisy at the mesh scale and the fixed point diverges
 // (a point source on a structured 0.75 mm mesh: the delay goes negative after two passes).
 // Exact for planar fronts (L = 0 for linear T, walls included); for a point source the extra
-// delay 2 d / cv^2 ln(r2 / r1) within 10% (tests/ep/test_eikonal_curvature.cpp). On the sample
+// delay 2 d / cv^2 ln(r2 / r1) within 25% (19% low on a 0.5 mm structured mesh:
+// tests/ep/test_eikonal_curvature.cpp). On the sample
 // heart (35k tets, 3.9 mm) against the calibrated Aliev-Panfilov map, from the sites' onsets:
 // RMS 7.5 ms plain, 4.5 ms with the continuum d (0.44 mm^2/ms), 3.9 ms with the AP run's
-// calibrated d0 (0.86 mm^2/ms, the diffusivity it really has on that mesh), in 0.09 s
+// calibrated d0 (0.86 mm^2/ms, the diffusivity it really has on that mesh), in 0.09-0.13 s
 // (scripts/bench/results/ep.md). The default (d = 0) is the plain eikonal.
 
 #include <string>
