@@ -9,11 +9,25 @@ target_compile_definitions(proheart_test_support INTERFACE
   PROHEART_BINARY_DIR="${PROJECT_BINARY_DIR}"
   PROHEART_TOOLS_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 
+# The tests' own code is set-up and checking around calls into the libraries (built optimised):
+# it is compiled at -O1, and four test files per translation unit (a unity build), which
+# roughly halves the suite's compile time. PROHEART_TEST_UNITY=OFF compiles each file alone.
+option(PROHEART_TEST_UNITY "Compile the tests four files per translation unit" ON)
+function(proheart_test_build target)
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${target} PRIVATE -O1)
+  endif()
+  if(PROHEART_TEST_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  endif()
+endfunction()
+
 foreach(m IN LISTS PROHEART_MODULES)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
   if(test_sources)
     add_executable(test_${m} ${test_sources})
     target_link_libraries(test_${m} PRIVATE proheart_${m} proheart_test_support GTest::gtest_main)
+    proheart_test_build(test_${m})
     if(TARGET proheart_${m}_cgal)
       target_link_libraries(test_${m} PRIVATE proheart_${m}_cgal)
     endif()
@@ -48,6 +62,7 @@ endforeach()
 # Numerical hard cases run through the tools (label hard; issue 13): tests/hard_cases/.
 add_executable(test_hard_cases ${CMAKE_CURRENT_SOURCE_DIR}/hard_cases/test_hard_cases.cpp)
 target_link_libraries(test_hard_cases PRIVATE proheart_core proheart_test_support GTest::gtest_main)
+proheart_test_build(test_hard_cases)
 gtest_discover_tests(test_hard_cases WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS hard)
 

@@ -17,7 +17,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Samples of a triangle surface: the triangles' centroids weighted by their areas. (Centroids
 // rather than vertices: the corners of a voxel mesh's staircase stick out of the surface it

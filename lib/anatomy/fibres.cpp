@@ -12,7 +12,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<char> nodes_on(const SurfaceMap& s, const char* name, Eigen::Index n) {
   std::vector<char> on(static_cast<std::size_t>(n), 0);

@@ -13,7 +13,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec3 row(const Points& P, int i) { return P.row(i).transpose(); }
 

@@ -15,7 +15,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 enum Tag : int { kEpi = 0, kLv = 1, kRv = 2, kBase = 3 };
 const char* kNames[4] = {"epi", "lv_endo", "rv_endo", "base"};
 

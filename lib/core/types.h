@@ -5,8 +5,11 @@
 #include <Eigen/Geometry>
 
 #include <limits>
+#include <numbers>
 
 namespace proheart {
+
+inline constexpr double kPi = std::numbers::pi;
 
 using Vec3 = Eigen::Vector3d;
 using Vec3i = Eigen::Vector3i;

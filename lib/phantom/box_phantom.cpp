@@ -5,7 +5,6 @@
 namespace proheart {
 
 Labels3 box_labels(const Vec3& size_mm, double angle_deg, int margin) {
-  constexpr double kPi = 3.14159265358979323846;
   const double lx = size_mm.x(), ly = size_mm.y(), lz = size_mm.z();
   const double c = std::cos(angle_deg * kPi / 180), s = std::sin(angle_deg * kPi / 180);
   const Vec3i dims(static_cast<int>(std::ceil(std::abs(c) * lx + std::abs(s) * ly)) + 2 * margin,

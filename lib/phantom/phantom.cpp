@@ -16,7 +16,6 @@ namespace proheart {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
 // Every scalar parameter with its JSON key and member pointer.

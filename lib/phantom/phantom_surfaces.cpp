@@ -16,7 +16,6 @@ namespace proheart {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // A mesh under construction in LOCAL ED coordinates.
 struct Builder {

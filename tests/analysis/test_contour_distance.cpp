@@ -13,7 +13,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kR = 20;  // sphere radius (mm)
 
 // The sphere |x| = 20 mm as the marching-cubes surface of its signed distance on a 0.4 mm grid.

@@ -17,7 +17,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 TriMesh moved(TriMesh m, const Vec3& d) {
   for (Eigen::Index v = 0; v < m.V.rows(); ++v) m.V.row(v) += d.transpose();

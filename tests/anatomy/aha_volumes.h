@@ -11,7 +11,6 @@ namespace proheart::test {
 /// Volume (mm^3) of the solid spheroid with semi-axes (a, a, c) between the planes z1 < z2
 /// (clamped to [-c, c]).
 inline double ellipsoid_slab(double a, double c, double z1, double z2) {
-  constexpr double kPi = 3.14159265358979323846;
   z1 = std::max(z1, -c), z2 = std::min(z2, c);
   if (z2 <= z1) return 0;
   const auto F = [&](double z) { return z - z * z * z / (3 * c * c); };

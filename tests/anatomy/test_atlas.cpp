@@ -21,7 +21,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 AffineMap similarity(double angle_deg, const Vec3& axis, double scale, const Vec3& t) {
   AffineMap T;

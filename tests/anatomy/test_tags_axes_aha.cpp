@@ -18,7 +18,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // LV: confocal-free ellipsoids about the z axis, apex at -z, cut at z = base_z.
 struct Shape {

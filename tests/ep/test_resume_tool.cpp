@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // 3 s of the coarse heart paced every 400 ms from 10 nodes (besides the Durrer sites at 0 ms):
 // 6000 steps, several activations per node, u saved every 10 ms.

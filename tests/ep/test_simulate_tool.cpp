@@ -59,7 +59,7 @@ fs::path scene(const fs::path& dir, const std::string& name, const std::string& 
   return dir / name;
 }
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 double total_activation(const fs::path& out) {
   const auto r = test::run_python("import json\nprint(json.load(open('" + (out / "summary.json").string() +

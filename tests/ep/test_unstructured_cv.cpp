@@ -28,9 +28,8 @@ namespace proheart {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kPi = 3.14159265358979323846;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // Label image (1 mm voxels, label 1) of the box lx x ly x lz mm rotated by angle_deg about z.
 void write_slab_image(const fs::path& path, double lx, double ly, double lz, double angle_deg) {

@@ -15,6 +15,7 @@
 #include <Eigen/SVD>
 
 #include "analytic_surfaces.h"
+#include "mesh_fixtures.h"
 #include "core/error.h"
 #include "fem/elasticity.h"
 #include "fem/sparse_solver.h"
@@ -25,7 +26,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 // Box mesh with its interior nodes moved at random by up to `jitter` cells (an irregular mesh
@@ -50,11 +50,7 @@ TetMesh jittered_box(const Vec3i& cells, const Vec3& size, double jitter, unsign
   return m;
 }
 
-Points constant_fibres(Eigen::Index m, const Vec3& f) {
-  Points F(m, 3);
-  for (Eigen::Index t = 0; t < m; ++t) F.row(t) = f.normalized().transpose();
-  return F;
-}
+using test::constant_fibres;
 
 Points random_fibres(Eigen::Index m, unsigned seed) {
   std::mt19937 rng(seed);

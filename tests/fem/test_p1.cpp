@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "mesh_fixtures.h"
 #include "core/error.h"
 #include "fem/p1.h"
 #include "fem/sparse_solver.h"
@@ -24,11 +25,7 @@ TetMesh box(int n, double L = 1.0) {
   return structured_box(p);
 }
 
-Points constant_fibres(Eigen::Index m, const Vec3& f) {
-  Points F(m, 3);
-  for (Eigen::Index t = 0; t < m; ++t) F.row(t) = f.normalized().transpose();
-  return F;
-}
+using test::constant_fibres;
 
 TEST(Structured, CountsOrientationAndVolume) {
   StructuredBoxParams p;

@@ -26,7 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 /// A label image written by nibabel: 1 inside the voxel box [lo, hi) of a 20^3 grid of 1 mm.
 fs::path box_mask(const fs::path& dir, const std::string& name, const std::string& lo, const std::string& hi) {

@@ -28,7 +28,7 @@ std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 /// The tet count the XDMF describes (Dimensions="M 4" of its Topology).
 long xdmf_tets(const fs::path& x) {

@@ -33,7 +33,7 @@ fs::path phantom_motion_case() {
   });
 }
 
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(std::ifstream(p)); }
+using test::read_json;
 
 TEST(PhantomHeartReport, MeshedPhantomMotionGivesTheTrueEfAndTwist) {
   const fs::path c = phantom_motion_case(), dir = test::temp_dir();

@@ -28,10 +28,7 @@ const fs::path kCase = [] {
   return fs::exists(beside) ? beside : fs::path("/work/shared/data/sunnybrook-SCD0000301");
 }();
 
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  return nlohmann::json::parse(f);
-}
+using test::read_json;
 
 }  // namespace
 

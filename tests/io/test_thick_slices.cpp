@@ -33,7 +33,7 @@ namespace proheart {
 namespace {
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 nlohmann::json quality_of(const fs::path& dir) {
   std::ifstream f(dir / "heart_quality.json");

@@ -52,10 +52,7 @@ const fs::path& coarse_sample_heart() {
   return model;
 }
 
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  return nlohmann::json::parse(f);
-}
+using test::read_json;
 
 TEST(CycleTool, WholeBeatOnTheSampleHeart) {
   const fs::path d = test::temp_dir();

@@ -25,7 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 TEST(ResumeBeat, AKilledHeartbeatResumesToTheUninterruptedSeriesAndCycle) {
   const fs::path model = test::resume_heart();

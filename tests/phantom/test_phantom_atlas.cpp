@@ -13,7 +13,6 @@
 
 namespace proheart {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }
 
 TEST(PhantomAtlas, ZonesPartitionTheMyocardiumWhereTheHeaderSays) {

@@ -19,7 +19,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // A "model" made of the phantom's ED surfaces (edge `edge_mm`): its nodes are the surfaces'
 // vertices, its surfaces their triangles, and frame k's displacement is the phantom's exact

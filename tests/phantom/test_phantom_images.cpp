@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "oblique_phantom.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "phantom/phantom.h"
@@ -17,7 +18,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 double signed_volume_ml(const TriMesh& m) {
   double v = 0;
@@ -48,13 +48,7 @@ bool closed_and_consistent(const TriMesh& m, std::string* why) {
   return true;
 }
 
-PhantomParams oblique_params() {
-  PhantomParams p;
-  p.center_mm = {12.5, -40, 33};
-  p.long_axis = {0.3, -0.5, 0.8};
-  p.rv_direction = {1, 1, 0.2};
-  return p;
-}
+using test::oblique_params;
 
 TEST(PhantomSurfaces, ClosedOutwardAndVolumes) {
   Phantom ph(oblique_params());

@@ -6,22 +6,16 @@
 #include <numbers>
 #include <random>
 
+#include "oblique_phantom.h"
 #include "core/error.h"
 #include "phantom/phantom.h"
 
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // A phantom placed obliquely in the world, so that the world<->local frame is exercised.
-PhantomParams oblique_params() {
-  PhantomParams p;
-  p.center_mm = {12.5, -40, 33};
-  p.long_axis = {0.3, -0.5, 0.8};
-  p.rv_direction = {1, 1, 0.2};
-  return p;
-}
+using test::oblique_params;
 
 // Simpson's rule with n (even) intervals.
 template <class Fn>

@@ -27,10 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  return nlohmann::json::parse(f);
-}
+using test::read_json;
 
 // Apex -> base, as in the Sunnybrook cine (its slice normal, base to apex, is
 // (-0.63, 0.66, -0.41)); the RV toward the patient's right and front.

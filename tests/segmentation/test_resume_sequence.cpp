@@ -19,7 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // volumes.csv without its last column (wall_ms).
 std::string without_wall_times(const std::string& csv) {

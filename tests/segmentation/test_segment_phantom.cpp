@@ -33,10 +33,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  return nlohmann::json::parse(f);
-}
+using test::read_json;
 
 /// The phantom's ED labels meshed coarsely and its MRI-like sequence, made once per build tree
 /// and shared by the test processes (test::shared_case).

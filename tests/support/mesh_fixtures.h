@@ -17,6 +17,13 @@
 
 namespace proheart::test {
 
+/// The same unit fibre direction `f` (normalised) for each of `m` tets.
+inline Points constant_fibres(Eigen::Index m, const Vec3& f) {
+  Points F(m, 3);
+  for (Eigen::Index t = 0; t < m; ++t) F.row(t) = f.normalized().transpose();
+  return F;
+}
+
 /// A grid of cells.x() x cells.y() x cells.z() cubes, each split into 6 positively oriented
 /// tets (Kuhn), node (i, j, k) at position(i, j, k) (mm); node ids i + (nx+1) (j + (ny+1) k),
 /// cells in x-fastest order.

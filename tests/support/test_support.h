@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
 
 namespace proheart::test {
@@ -29,6 +31,15 @@ InputError input_error(F&& f, const std::string& what) {
   }
   ADD_FAILURE() << "no InputError for " << what;
   return InputError("", "", "none");
+}
+
+/// A path quoted for the shell.
+inline std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+/// A JSON file parsed.
+inline nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  return nlohmann::json::parse(f);
 }
 
 inline std::filesystem::path source_dir() { return PROHEART_SOURCE_DIR; }

@@ -15,7 +15,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 /// Euler characteristic of the cubical complex of the inside voxel centres: vertices = inside
 /// voxels, edges = 6-adjacent inside pairs, squares = 2x2 inside squares, cubes = 2x2x2 inside

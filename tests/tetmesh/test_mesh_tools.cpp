@@ -20,9 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_python;
 using test::run_tool;
-constexpr double kPi = std::numbers::pi;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // Label image: a shell r in [6, 11] mm labelled 1 around a cavity labelled 2, 1 mm voxels.
 Labels3 shell_labels() {

@@ -18,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // The sample's ED labels meshed coarse (a few thousand tets; surfaces, AHA, the sample atlas's
 // zones as labels, LDRB fibres and sheets), once per build of mesh-from-image.

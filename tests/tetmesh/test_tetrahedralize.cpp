@@ -19,7 +19,6 @@ using test::ellipsoid;
 using test::join;
 using test::signed_volume;
 using test::sphere;
-constexpr double kPi = std::numbers::pi;
 
 TetCriteria coarse() {
   TetCriteria c;

@@ -14,7 +14,6 @@
 namespace proheart {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 // Ball of radius r1 labelled 1 inside a shell up to r2 labelled 2, on a 1 mm grid with a
 // rotated, translated affine (the mesh must come out in world coordinates).
