@@ -47,6 +47,10 @@ double mean_edge(const TriMesh& m) {
 void one_sided(const TriMesh& from, const Tree& tree, double spacing, double& max_d, double& mean_d) {
   max_d = 0;
   double sum = 0, area = 0;
+  // A face's corner samples are its vertices, shared with its neighbours: each vertex is
+  // measured once (on a marching-cubes surface that is most of the samples).
+  std::vector<double> at_vertex(static_cast<std::size_t>(from.vertex_count()), -1.0);
+  const auto distance = [&tree](const Vec3& p) { return std::sqrt(tree.squared_distance(K::Point_3(p.x(), p.y(), p.z()))); };
   for (Eigen::Index f = 0; f < from.face_count(); ++f) {
     const Vec3 a = from.V.row(from.F(f, 0)).transpose();
     const Vec3 b = from.V.row(from.F(f, 1)).transpose();
@@ -58,8 +62,15 @@ void one_sided(const TriMesh& from, const Tree& tree, double spacing, double& ma
     int count = 0;
     for (int i = 0; i <= n; ++i)
       for (int j = 0; i + j <= n; ++j) {
-        const Vec3 p = a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n);
-        const double d = std::sqrt(tree.squared_distance(K::Point_3(p.x(), p.y(), p.z())));
+        const int corner = i == 0 && j == 0 ? 0 : (i == n ? 1 : (j == n ? 2 : -1));
+        double d;
+        if (corner >= 0) {
+          double& cached = at_vertex[static_cast<std::size_t>(from.F(f, corner))];
+          if (cached < 0) cached = distance(from.V.row(from.F(f, corner)).transpose());
+          d = cached;
+        } else {
+          d = distance(a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
+        }
         max_d = std::max(max_d, d);
         fsum += d;
         ++count;

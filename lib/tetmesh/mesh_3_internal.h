@@ -29,8 +29,10 @@ C3t3 mesh_3(const Domain& domain, const TetCriteria& criteria, double facet_size
   C3t3 c3t3 = CGAL::make_mesh_3<C3t3>(domain, mesh_criteria, CGAL::parameters::no_perturb(),
                                       CGAL::parameters::no_exude());
   if (criteria.perturb)
-    CGAL::perturb_mesh_3(c3t3, domain, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 12.0);
-  if (criteria.exude) CGAL::exude_mesh_3(c3t3, CGAL::parameters::time_limit = 0, CGAL::parameters::sliver_bound = 0);
+    CGAL::perturb_mesh_3(c3t3, domain, CGAL::parameters::time_limit = 0,
+                         CGAL::parameters::sliver_bound = criteria.perturb_sliver_bound_deg);
+  if (criteria.exude) CGAL::exude_mesh_3(c3t3, CGAL::parameters::time_limit = 0,
+                                         CGAL::parameters::sliver_bound = criteria.exude_sliver_bound_deg);
   return c3t3;
 }
 

@@ -133,6 +133,10 @@ void check_criteria(const TetCriteria& c) {
                    "must be > 0 mm (or 0 for automatic), got " << c.facet_distance_mm);
   PROHEART_REQUIRE(std::isfinite(c.cell_size_mm) && c.cell_size_mm >= 0, "", "cell_size_mm",
                    "must be > 0 mm (or 0 for automatic), got " << c.cell_size_mm);
+  for (const auto& [bound, field] : {std::pair{c.perturb_sliver_bound_deg, "perturb_sliver_bound_deg"},
+                                     std::pair{c.exude_sliver_bound_deg, "exude_sliver_bound_deg"}})
+    PROHEART_REQUIRE(std::isfinite(bound) && bound >= 0 && bound <= 90, "", field,
+                     "must be in [0, 90] degrees, got " << bound);
 }
 
 TetMesh compact_and_orient(const Points& points, const Tetrahedra& tets) {
