@@ -11,10 +11,9 @@ target_compile_definitions(proheart_test_support INTERFACE
 
 # The tests' own code is set-up and checking around calls into the libraries (built optimised):
 # it is compiled at -O1, four test files per translation unit (a unity build). On this 2-core
-# machine that took the whole build from 14.9 to 12.2 minutes (the tests' compile time from
-# about 11 to 6 CPU-minutes). PROHEART_TEST_UNITY=OFF compiles each file alone; a file's
-# helpers in its anonymous namespace must then not clash with another's (tests/support holds
-# the shared ones).
+# machine that took the whole build from 14.9 to 12.2 minutes. Because four files share a
+# translation unit, the helpers in their anonymous namespaces must not clash: the shared ones
+# live in tests/support. PROHEART_TEST_UNITY=OFF compiles each file alone.
 option(PROHEART_TEST_UNITY "Compile the tests four files per translation unit" ON)
 function(proheart_test_build target)
   if(CMAKE_BUILD_TYPE STREQUAL "Release")
