@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "core/parallel_for.h"
 #include "core/point_grid.h"
 #include "surface/marching_cubes.h"
 #include "tetmesh/quality.h"
@@ -197,17 +198,18 @@ AtlasAlignment icp_align(const Points& moving, const Eigen::VectorXd& moving_wei
   P.d.resize(n);
   // Pairs both ways under T: mesh point -> nearest atlas point, atlas point -> nearest mesh
   // point (nearest to T^-1 of it: exact for a similarity, whose distances scale uniformly).
+  // Each pair is found on its own (threads: parallel_for), so the pairs do not depend on them.
   auto pair_up = [&](const AffineMap& T) {
     const AffineMap Ti = T.inverse();
-    for (Eigen::Index i = 0; i < nm; ++i) {
+    parallel_for(nm, [&](Eigen::Index i) {
       const Vec3 p = moving.row(i).transpose(), tp = T(p);
       const auto hit = fixed_grid.nearest(tp);
       P.x.row(i) = p.transpose();
       P.y.row(i) = fixed.row(hit.index);
       P.w[i] = moving_weights[i];
       P.d[i] = hit.distance;
-    }
-    for (Eigen::Index j = 0; j < nf; ++j) {
+    });
+    parallel_for(nf, [&](Eigen::Index j) {
       const Vec3 q = fixed.row(j).transpose();
       const auto hit = moving_grid.nearest(Ti(q));
       const Vec3 p = moving.row(hit.index).transpose();
@@ -215,7 +217,7 @@ AtlasAlignment icp_align(const Points& moving, const Eigen::VectorXd& moving_wei
       P.y.row(nm + j) = q.transpose();
       P.w[nm + j] = fixed_weights[j];
       P.d[nm + j] = (T(p) - q).norm();
-    }
+    });
   };
   // Trimmed weights: pairs beyond trim_factor x the median distance get weight 0.
   Eigen::VectorXd kept_w(n);
