@@ -8,7 +8,13 @@ Distances: both surfaces are sampled on barycentric grids (spacing --sample-mm) 
 distance of each sample to the other surface is its distance to the nearest triangle among the
 k triangles with the nearest centroids (exact point-triangle distance, NumPy).
 
+Each size is meshed twice: through our surface chain (marching cubes, decimation, Mesh_3 on the
+polyhedral domain; the default) and through CGAL's labelled-image domain (`--label-domain`: Mesh_3
+on the label image itself), so that CGAL's own image path stands beside ours on the same input.
+The total is set against the goal of issue 16 (the sample run under 2 s).
+
 Usage: scripts/bench/bench_mesh_from_image.py [--build build] [--sizes 5 4 3.5 3]
+       [--extra --atlas sample_data/atlas/atlas_zones.nii.gz]
 """
 import argparse
 import datetime
@@ -95,7 +101,8 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--image", default=os.path.join(ROOT, "sample_data", "static", "labels.nii.gz"))
     ap.add_argument("--surfaces", default=os.path.join(ROOT, "sample_data", "static", "surfaces"))
-    ap.add_argument("--sizes", type=float, nargs="+", default=[6.0, 5.0, 4.0, 3.0])
+    ap.add_argument("--sizes", type=float, nargs="+", default=[5.0, 4.0, 3.0])
+    ap.add_argument("--goal-s", type=float, default=2.0, help="the time goal of the whole run (s)")
     ap.add_argument("--sample-mm", type=float, default=0.5)
     ap.add_argument("--extra", nargs=argparse.REMAINDER, default=[], help="more mesh-from-image options")
     ap.add_argument("--out", default=os.path.join(ROOT, "scripts", "bench", "results", "mesh_from_image.md"))
@@ -128,24 +135,26 @@ def main():
         pass
     rows = []
     for h in args.sizes:
-        out = tempfile.mkdtemp(prefix="bench_mfi_")
-        cmd = [exe, args.image, "--labels", "1", "--out", out, "--cell-size", str(h), "--facet-size", str(h), "-q"] + args.extra
-        t0 = time.perf_counter()
-        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        wall = time.perf_counter() - t0
-        if r.returncode != 0:
-            sys.exit(f"mesh-from-image failed: {' '.join(cmd)}\n{r.stdout}")
-        q = json.load(open(os.path.join(out, "heart_quality.json")))
-        g = meshio.read(os.path.join(out, "heart.vtu"))
-        B = boundary_faces(g.cells_dict["tetra"])
-        ms, mw = sample(g.points, B, args.sample_mm)
-        d_me = distance_to_surface(ms, EV, EF)
-        d_em = distance_to_surface(exact_samples, g.points, B)
-        rows.append(dict(h=h, wall=wall, q=q, haus=max(d_me.max(), d_em.max()),
-                         mean_me=float(np.sum(d_me * mw) / np.sum(mw)),
-                         mean_em=float(np.sum(d_em * exact_w) / np.sum(exact_w))))
-        print(f"H={h}: {q['quality']['tets']} tets, {wall:.2f} s, Hausdorff {rows[-1]['haus']:.2f} mm, "
-              f"mean {rows[-1]['mean_me']:.3f} mm", flush=True)
+        for path, path_args in (("surface", []), ("labelled image", ["--label-domain"])):
+            out = tempfile.mkdtemp(prefix="bench_mfi_")
+            cmd = ([exe, args.image, "--labels", "1", "--out", out, "--cell-size", str(h), "--facet-size", str(h), "-q"]
+                   + path_args + args.extra)
+            t0 = time.perf_counter()
+            r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            wall = time.perf_counter() - t0
+            if r.returncode != 0:
+                sys.exit(f"mesh-from-image failed: {' '.join(cmd)}\n{r.stdout}")
+            q = json.load(open(os.path.join(out, "heart_quality.json")))
+            g = meshio.read(os.path.join(out, "heart.vtu"))
+            B = boundary_faces(g.cells_dict["tetra"])
+            ms, mw = sample(g.points, B, args.sample_mm)
+            d_me = distance_to_surface(ms, EV, EF)
+            d_em = distance_to_surface(exact_samples, g.points, B)
+            rows.append(dict(h=h, path=path, wall=wall, q=q, haus=max(d_me.max(), d_em.max()),
+                             mean_me=float(np.sum(d_me * mw) / np.sum(mw)),
+                             mean_em=float(np.sum(d_em * exact_w) / np.sum(exact_w))))
+            print(f"H={h} {path}: {q['quality']['tets']} tets, {wall:.2f} s, Hausdorff {rows[-1]['haus']:.2f} mm, "
+                  f"mean {rows[-1]['mean_me']:.3f} mm", flush=True)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     lines = ["# mesh-from-image on the phantom: accuracy against speed", "",
              f"Machine: {cpu}, nproc {os.cpu_count()}; date {datetime.date.today().isoformat()}.",
@@ -157,15 +166,20 @@ def main():
              "to exact surface (mean both ways: mesh→exact / exact→mesh), sampled every "
              f"{args.sample_mm} mm. Times in s (stage times from the tool's quality JSON; total = wall clock "
              "of the process, including reading and writing).", "",
-             "| H (mm) | tets | points | total | read+select | cleanup | marching cubes | decimation | tetrahedra | write "
-             "| min dihedral (°) | max radius-edge | inverted | Hausdorff | mean mesh→exact | mean exact→mesh |",
-             "|" + "---|" * 16]
+             f"Goal: the whole run under {args.goal_s:g} s with min dihedral >= 10°, mean boundary distance <= 0.25 mm "
+             "and Hausdorff <= 2.5 mm; \"× goal\" is total / goal.", "",
+             "| H (mm) | domain | tets | points | total | × goal | read+select | cleanup | marching cubes | decimation "
+             "| tetrahedra | anatomy | write | min dihedral (°) | max radius-edge | inverted | Hausdorff | mean mesh→exact "
+             "| mean exact→mesh |",
+             "|" + "---|" * 19]
     for r in rows:
         q, t = r["q"], r["q"]["times_ms"]
         lines.append(
-            f"| {r['h']:g} | {q['quality']['tets']} | {q.get('points', '–')} | {r['wall']:.2f} | {t['read_and_select']/1e3:.2f} | "
-            f"{t['cleanup']/1e3:.2f} | {t['marching_cubes']/1e3:.2f} | {t['decimation']/1e3:.2f} | "
-            f"{t['tetrahedra']/1e3:.2f} | {t['write']/1e3:.2f} | {q['quality']['min_dihedral_deg']:.1f} | "
+            f"| {r['h']:g} | {r['path']} | {q['quality']['tets']} | {q.get('points', '–')} | {r['wall']:.2f} | "
+            f"{r['wall'] / args.goal_s:.1f} | {t['read_and_select']/1e3:.2f} | "
+            f"{t['cleanup']/1e3:.2f} | {t.get('marching_cubes', 0)/1e3:.2f} | {t.get('decimation', 0)/1e3:.2f} | "
+            f"{t['tetrahedra']/1e3:.2f} | {t.get('anatomy', 0)/1e3:.2f} | {t['write']/1e3:.2f} | "
+            f"{q['quality']['min_dihedral_deg']:.1f} | "
             f"{q['quality']['max_radius_edge_ratio']:.2f} | {q['quality']['inverted']} | {r['haus']:.2f} | "
             f"{r['mean_me']:.3f} | {r['mean_em']:.3f} |")
     if voxel:
