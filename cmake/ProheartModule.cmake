@@ -8,6 +8,7 @@
 # CGAL_SOURCES (the few translation units that instantiate CGAL's heavy templates) go into a
 # separate library proheart_NAME_cgal, linked by the tools and by this module's tests only, so
 # that building the other modules and their tests never compiles CGAL.
+option(PROHEART_LIB_UNITY "Compile the libraries four files per translation unit (not their CGAL parts)" ON)
 function(proheart_module name)
   cmake_parse_arguments(ARG "" "" "DEPS;CGAL_SOURCES" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
@@ -19,6 +20,9 @@ function(proheart_module name)
   set(target proheart_${name})
   if(sources)
     add_library(${target} STATIC ${sources})
+    if(PROHEART_LIB_UNITY)
+      set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+    endif()
     set(scope PUBLIC)
   else()
     add_library(${target} INTERFACE)

@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   return tool.run(argc, argv, [&] {
     const fs::path out(out_dir);
     std::error_code ec;
-    for (const fs::path in : {fs::path(dicom_dir), fs::path(contour_dir)})
+    for (const fs::path& in : {fs::path(dicom_dir), fs::path(contour_dir)})
       PROHEART_REQUIRE(!fs::exists(out, ec) || !fs::equivalent(out, in, ec), out_dir, "--out",
                        "is the input folder " << in.string() << ": give another output folder");
     check_output_folder(out);  // before the work, not after it

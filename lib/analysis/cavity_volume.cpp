@@ -9,7 +9,7 @@
 namespace proheart {
 namespace {
 
-std::uint64_t edge_key(int a, int b) {
+std::uint64_t directed_edge_key(int a, int b) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
          static_cast<std::uint32_t>(b);
 }
@@ -26,7 +26,7 @@ CavityTopology cavity_topology(const Triangles& F, const std::string& name) {
       const int a = F(f, k), b = F(f, (k + 1) % 3);
       PROHEART_REQUIRE(a >= 0 && b >= 0, "", name, "negative vertex index in triangle " << f);
       PROHEART_REQUIRE(a != b, "", name, "degenerate triangle " << f << " (repeated vertex)");
-      const int count = ++directed[edge_key(a, b)];
+      const int count = ++directed[directed_edge_key(a, b)];
       PROHEART_REQUIRE(count == 1, "", name,
                        "edge " << a << "-" << b << " runs the same way in two triangles "
                                << "(inconsistent orientation or a non-manifold edge)");
@@ -37,7 +37,7 @@ CavityTopology cavity_topology(const Triangles& F, const std::string& name) {
   for (const auto& [key, count] : directed) {
     (void)count;
     const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
-    if (!directed.count(edge_key(b, a))) {
+    if (!directed.count(directed_edge_key(b, a))) {
       const bool fresh = next.emplace(a, b).second;
       PROHEART_REQUIRE(fresh, "", name,
                        "vertex " << a << " starts two boundary edges (a non-manifold vertex on the "

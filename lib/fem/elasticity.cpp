@@ -6,15 +6,13 @@
 #include <Eigen/SVD>
 
 #include "core/error.h"
+#include "core/text.h"
 #include "fem/sparse_solver.h"
 
 namespace proheart {
 
 namespace {
 
-std::string at(const char* name, Eigen::Index i) {
-  return std::string(name) + "[" + std::to_string(i) + "]";
-}
 
 using Grad = Eigen::Matrix<double, 4, 3>;
 using Vec12 = Eigen::Matrix<double, 12, 1>;
@@ -54,13 +52,13 @@ Mat6 validate(const TetMesh& mesh, const P1Geometry& geo, const ElasticityParams
   for (Eigen::Index t = 0; t < m; ++t) {
     if (p.fibres.rows() != 0) {
       const double len = p.fibres.row(t).norm();
-      PROHEART_REQUIRE(std::isfinite(len) && std::abs(len - 1.0) <= 1e-3, source, at("fibres", t),
+      PROHEART_REQUIRE(std::isfinite(len) && std::abs(len - 1.0) <= 1e-3, source, indexed("fibres", t),
                        "fibre of tet " << t << " (" << p.fibres.row(t)
                                        << ") must be a finite unit vector, |f| = " << len);
     }
     if (!p.tet_scale.empty()) {
       const double s = p.tet_scale[static_cast<std::size_t>(t)];
-      PROHEART_REQUIRE(std::isfinite(s) && s > 0, source, at("tet_scale", t),
+      PROHEART_REQUIRE(std::isfinite(s) && s > 0, source, indexed("tet_scale", t),
                        "stiffness multiplier must be finite and > 0, got " << s);
     }
   }

@@ -3,14 +3,9 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/text.h"
 
 namespace proheart {
-
-namespace {
-std::string at(const char* name, Eigen::Index i) {
-  return std::string(name) + "[" + std::to_string(i) + "]";
-}
-}  // namespace
 
 P1Geometry p1_geometry(const TetMesh& mesh, const std::string& source, double flat_tolerance) {
   const Eigen::Index n = mesh.point_count(), m = mesh.tet_count();
@@ -20,7 +15,7 @@ P1Geometry p1_geometry(const TetMesh& mesh, const std::string& source, double fl
   for (Eigen::Index t = 0; t < m; ++t) {
     for (int a = 0; a < 4; ++a)
       PROHEART_REQUIRE(mesh.tets(t, a) >= 0 && mesh.tets(t, a) < n, source,
-                       at("tets", t), "vertex index " << mesh.tets(t, a)
+                       indexed("tets", t), "vertex index " << mesh.tets(t, a)
                                                 << " is outside [0, " << n << ")");
     const Vec3 p0 = mesh.points.row(mesh.tets(t, 0)).transpose();
     Mat3 E;  // columns: edges from vertex 0
@@ -32,11 +27,11 @@ P1Geometry p1_geometry(const TetMesh& mesh, const std::string& source, double fl
         longest = std::max(longest, (mesh.points.row(mesh.tets(t, a)) -
                                      mesh.points.row(mesh.tets(t, b))).norm());
     const double vol = det / 6.0;
-    PROHEART_REQUIRE(std::isfinite(vol) && vol > 0, source, at("tets", t),
+    PROHEART_REQUIRE(std::isfinite(vol) && vol > 0, source, indexed("tets", t),
                      "tet (" << mesh.tets.row(t) << ") is inverted or flat: signed volume " << vol
                              << " mm^3 (expected > 0, vertices positively oriented)");
     PROHEART_REQUIRE(vol > flat_tolerance * longest * longest * longest, source,
-                     at("tets", t),
+                     indexed("tets", t),
                      "tet (" << mesh.tets.row(t) << ") is flat: volume " << vol
                              << " mm^3 against longest edge " << longest << " mm");
     // grad N_{1..3} = rows of E^{-1}; grad N_0 = -(sum).
@@ -101,13 +96,13 @@ SparseMatrix anisotropic_stiffness(const TetMesh& mesh, const P1Geometry& geo,
     if (c.fibres.rows() != 0) {
       const double len = c.fibres.row(t).norm();
       PROHEART_REQUIRE(std::isfinite(len) && std::abs(len - 1.0) <= 1e-3, source,
-                       at("fibres", t),
+                       indexed("fibres", t),
                        "fibre of tet " << t << " (" << c.fibres.row(t)
                                        << ") must be a finite unit vector, |f| = " << len);
     }
     if (!c.tet_scale.empty()) {
       const double s = c.tet_scale[static_cast<std::size_t>(t)];
-      PROHEART_REQUIRE(std::isfinite(s) && s >= 0, source, at("tet_scale", t),
+      PROHEART_REQUIRE(std::isfinite(s) && s >= 0, source, indexed("tet_scale", t),
                        "conductivity multiplier must be finite and >= 0, got " << s);
     }
     const Mat3 D = diffusion_tensor(c, t);

@@ -11,15 +11,16 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "io/cv_drawing.h"
 
 namespace proheart {
 namespace {
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+using detail::kFont;
 constexpr int kShift = 4;  // fractional bits of the drawing coordinates
 constexpr double kSub = 1 << kShift;
 
-cv::Scalar bgr(const Rgb& c) { return {double(c.b), double(c.g), double(c.r)}; }
+using detail::bgr;
 
 cv::Point sub(double x, double y) { return {cvRound(x * kSub), cvRound(y * kSub)}; }
 

@@ -9,13 +9,14 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "io/cv_drawing.h"
 
 namespace proheart {
 namespace {
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+using detail::kFont;
 
-cv::Scalar bgr(const Rgb& c) { return cv::Scalar(c.b, c.g, c.r); }
+using detail::bgr;
 
 // The slice, windowed (1st-99th percentile), cropped and enlarged, with its contours.
 cv::Mat render(const SliceOverlay& o) {

@@ -12,14 +12,15 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "io/cv_drawing.h"
 
 namespace proheart {
 namespace {
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+using detail::kFont;
 constexpr double kTickScale = 0.55, kLabelScale = 0.65, kTitleScale = 0.75;
 
-cv::Scalar bgr(const Rgb& c) { return {double(c.b), double(c.g), double(c.r)}; }
+using detail::bgr;
 
 cv::Size text_size(const std::string& s, double scale, int thick = 1) {
   int base = 0;

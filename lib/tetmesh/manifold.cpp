@@ -21,11 +21,6 @@ struct FaceHash {
   }
 };
 
-std::uint64_t edge_key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
 Face sorted_face(int a, int b, int c) {
   Face f{a, b, c};
   std::sort(f.begin(), f.end());

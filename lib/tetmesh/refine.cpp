@@ -48,11 +48,6 @@ std::array<Children, 3> make_children() {
   return out;
 }
 
-std::uint64_t edge_key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
 constexpr Eigen::Index kMaxIndex = std::numeric_limits<int>::max();
 
 }  // namespace

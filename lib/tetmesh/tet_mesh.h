@@ -1,6 +1,9 @@
 #pragma once
 // TetMesh: a linear tetrahedral mesh in world coordinates (mm).
 
+#include <cstdint>
+#include <utility>
+
 #include "core/types.h"
 
 namespace proheart {
@@ -15,5 +18,12 @@ struct TetMesh {
   Eigen::Index point_count() const { return points.rows(); }
   Eigen::Index tet_count() const { return tets.rows(); }
 };
+
+/// The key of the undirected edge {a, b} of node ids >= 0 (the smaller id in the high 32
+/// bits), for edge counts and lookups.
+inline std::uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
 
 }  // namespace proheart

@@ -48,7 +48,7 @@ std::vector<Vec3> circle(const Vec3& c, const Vec3& n, double r, int m = 360) {
 
 TEST(ContourDistance, ASphereCutByAPlaneIsItsCircle) {
   const TriMesh& s = sphere();
-  for (const Vec3 n : {Vec3(0, 0, 1), Vec3(1, 1, 1).normalized(), Vec3(0.3, -0.8, 0.2).normalized()}) {
+  for (const Vec3& n : {Vec3(0, 0, 1), Vec3(1, 1, 1).normalized(), Vec3(0.3, -0.8, 0.2).normalized()}) {
     const double h = 8;  // plane at 8 mm from the centre
     const PlaneSection sec = section_by_plane(s.V, s.F, h * n, n);
     const double r = std::sqrt(kR * kR - h * h);

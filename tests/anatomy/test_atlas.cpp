@@ -66,8 +66,6 @@ Phantom* AtlasFixture::ph_ = nullptr;
 Labels3* AtlasFixture::zones_ = nullptr;
 TetMesh* AtlasFixture::mesh_ = nullptr;
 
-}  // namespace
-
 TEST(AtlasFits, SimilarityAndAffineFitsAreExactOnExactPairs) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-50, 50), uw(0.1, 2);
@@ -216,4 +214,5 @@ TEST_F(AtlasFixture, ZeroVectorsWhereTheMeshIsAreRefused) {
   EXPECT_THROW(map_vector_fibres(*mesh_, field, AffineMap{}), InputError);
 }
 
+}  // namespace
 }  // namespace proheart

@@ -82,8 +82,11 @@ TEST(SunnybrookCase, SegmentedFromEdAndReportedAgainstTheExperts) {
   double expert_ed = 0;
   for (const auto& p : labels["phases"])
     if (p["phase"].get<int>() == 19) expert_ed = p["cavity_ml"].get<double>();
-  for (const auto& v : c["volumes"])
-    if (v["phase"].get<int>() == 19) EXPECT_NEAR(v["model_lv_ml"].get<double>(), expert_ed, 0.05 * expert_ed);
+  for (const auto& v : c["volumes"]) {
+    if (v["phase"].get<int>() == 19) {
+      EXPECT_NEAR(v["model_lv_ml"].get<double>(), expert_ed, 0.05 * expert_ed);
+    }
+  }
 
   // The overlays, read back: each contoured slice has one, with the experts' contours (blue) and
   // the model's (orange) drawn (their geometry is tested in ContourOverlay.*).

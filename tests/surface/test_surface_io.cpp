@@ -100,7 +100,7 @@ TEST(SurfaceIO, RoundTripEveryFormatAndMeshioReadsTheSame) {
   for (const Format& f : kFormats) {
     SCOPED_TRACE(f.name);
     const fs::path p = dir / (std::string("surface-") + f.name + f.ext);
-    write_surface(m, p, {f.binary});
+    write_surface(m, p, {.binary = f.binary, .comment = {}});
     const TriMesh back = read_surface(p);
     EXPECT_EQ(back.face_count(), m.face_count());
     EXPECT_EQ(back.vertex_count(), m.vertex_count());  // STL: duplicates merged on read
@@ -125,7 +125,7 @@ TEST(SurfaceIO, VtpThroughVtkXmlReadByPythonVtk) {
   const TriMesh m = test_mesh();
   for (const bool binary : {true, false}) {
     const fs::path p = dir / (binary ? "s-bin.vtp" : "s-asc.vtp");
-    write_surface(m, p, {binary});
+    write_surface(m, p, {.binary = binary, .comment = {}});
     const TriMesh back = read_surface(p);
     EXPECT_EQ(back.V, m.V);
     EXPECT_EQ(back.F, m.F);
@@ -213,13 +213,13 @@ TEST(SurfaceIO, BadInputNamesTheFileAndTheField) {
   const fs::path dir = test::temp_dir();
   const TriMesh m = test_mesh();
   expect_input_error(dir / "missing.ply", "no such file");
-  write_surface(m, dir / "t.stl", {true});
+  write_surface(m, dir / "t.stl", {.binary = true, .comment = {}});
   truncate_file(dir / "t.stl", 30);
   expect_input_error(dir / "t.stl", "facet " + std::to_string(m.face_count() - 1));
-  write_surface(m, dir / "t.ply", {true});
+  write_surface(m, dir / "t.ply", {.binary = true, .comment = {}});
   truncate_file(dir / "t.ply", 7);
   expect_input_error(dir / "t.ply", "face " + std::to_string(m.face_count() - 1));
-  write_surface(m, dir / "v.ply", {true});
+  write_surface(m, dir / "v.ply", {.binary = true, .comment = {}});
   fs::resize_file(dir / "v.ply", 300);
   expect_input_error(dir / "v.ply", "vertex ");
   std::ofstream(dir / "bad-index.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"

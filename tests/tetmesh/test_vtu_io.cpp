@@ -85,7 +85,7 @@ TEST(VtuIo, RoundTripEveryEncoding) {
   const fs::path d = test::temp_dir();
   for (int e = 0; e < 3; ++e) {
     const fs::path p = d / (std::string("m_") + kEncodings[e] + ".vtu");
-    write_vtu(p, fx.mesh, fx.point_data, fx.cell_data, {.encoding = encoding(e), .int32_fields = {"label"}});
+    write_vtu(p, fx.mesh, fx.point_data, fx.cell_data, {.encoding = encoding(e), .int32_fields = {"label"}, .comment = {}});
     FieldMap pd, cd;
     const TetMesh m = read_vtu(p, &pd, &cd);
     expect_same(fx, m, pd, cd);
@@ -98,7 +98,7 @@ TEST(VtuIo, VtkAndMeshioReadWhatWeWrite) {
   fx.dump(d);
   for (int e = 0; e < 3; ++e)
     write_vtu(d / (std::string("m_") + kEncodings[e] + ".vtu"), fx.mesh, fx.point_data, fx.cell_data,
-              {.encoding = encoding(e), .int32_fields = {"label"}});
+              {.encoding = encoding(e), .int32_fields = {"label"}, .comment = {}});
   const auto r = test::run_python(R"(
 import numpy as np, meshio, vtk
 from vtk.util.numpy_support import vtk_to_numpy
@@ -200,7 +200,7 @@ TEST(VtpIo, RoundTripAndVtkReadsIt) {
   curv << 1, 2, 3, 4;
   for (int e = 0; e < 3; ++e) {
     const fs::path p = d / (std::string("s_") + kEncodings[e] + ".vtp");
-    write_vtp(p, s, {{"curv", curv}}, {{"normal", n}, {"area", area}}, {.encoding = encoding(e), .int32_fields = {"curv"}});
+    write_vtp(p, s, {{"curv", curv}}, {{"normal", n}, {"area", area}}, {.encoding = encoding(e), .int32_fields = {"curv"}, .comment = {}});
     FieldMap pd, cd;
     const TriMesh r = read_vtp(p, &pd, &cd);
     EXPECT_EQ(r.V, s.V);
@@ -263,7 +263,7 @@ TEST(VtuIo, BadFilesAreInputErrors) {
   const fs::path d = test::temp_dir();
   const fs::path raw = d / "raw.vtu", asc = d / "ascii.vtu";
   write_vtu(raw, fx.mesh, fx.point_data, fx.cell_data);
-  write_vtu(asc, fx.mesh, {}, {}, {.encoding = VtkEncoding::ascii, .int32_fields = {}});
+  write_vtu(asc, fx.mesh, {}, {}, {.encoding = VtkEncoding::ascii, .int32_fields = {}, .comment = {}});
   const std::string full = slurp(raw), text = slurp(asc);
 
   expect_input_error([&] { read_vtu(d / "absent.vtu"); }, d / "absent.vtu", "cannot open");
@@ -295,7 +295,7 @@ TEST(VtuIo, BadFilesAreInputErrors) {
   spit(d / "nopoints.vtu", replace_once(replace_once(text, "<Points>", "<Pointz>"), "</Points>", "</Pointz>"));
   expect_input_error([&] { read_vtu(d / "nopoints.vtu"); }, d / "nopoints.vtu", "Points: missing");
   // Garbled binary: a base64 file with a damaged character.
-  write_vtu(d / "b64.vtu", fx.mesh, {}, {}, {.encoding = VtkEncoding::base64, .int32_fields = {}});
+  write_vtu(d / "b64.vtu", fx.mesh, {}, {}, {.encoding = VtkEncoding::base64, .int32_fields = {}, .comment = {}});
   {
     std::string s = slurp(d / "b64.vtu");
     const auto k = s.find("format=\"binary\">\n");
@@ -305,7 +305,7 @@ TEST(VtuIo, BadFilesAreInputErrors) {
   }
   // A wrong field length (cell data with 3 tuples in a file with 384 cells).
   {
-    write_vtu(d / "f.vtu", fx.mesh, {}, fx.cell_data, {.encoding = VtkEncoding::ascii, .int32_fields = {}});
+    write_vtu(d / "f.vtu", fx.mesh, {}, fx.cell_data, {.encoding = VtkEncoding::ascii, .int32_fields = {}, .comment = {}});
     std::string s = slurp(d / "f.vtu");
     const std::string key = "Name=\"quality\" format=\"ascii\">\n";
     const auto b = s.find(key) + key.size();
@@ -326,7 +326,7 @@ TEST(VtuIo, GarbledFilesOnlyThrowInputError) {
   int errors = 0, reads = 0;
   for (int e = 0; e < 3; ++e) {
     const fs::path p = d / "m.vtu";
-    write_vtu(p, mesh, {}, {{"q", q}}, {.encoding = encoding(e), .int32_fields = {}});
+    write_vtu(p, mesh, {}, {{"q", q}}, {.encoding = encoding(e), .int32_fields = {}, .comment = {}});
     const std::string good = slurp(p);
     for (int trial = 0; trial < 150; ++trial) {
       std::string s = good;
