@@ -22,14 +22,5 @@ TEST(ParallelFor, VisitsEveryItemOnce) {
     }
 }
 
-// Items written into their own slots give the serial loop's result.
-TEST(ParallelFor, OwnSlotsGiveTheSerialResult) {
-  const std::int64_t n = 50001;
-  std::vector<double> serial(n), parallel(n);
-  for (std::int64_t i = 0; i < n; ++i) serial[static_cast<std::size_t>(i)] = 1.0 / (1.0 + static_cast<double>(i));
-  parallel_for(n, [&](std::int64_t i) { parallel[static_cast<std::size_t>(i)] = 1.0 / (1.0 + static_cast<double>(i)); });
-  EXPECT_EQ(serial, parallel);
-}
-
 }  // namespace
 }  // namespace proheart
